@@ -86,7 +86,8 @@ fn err<E: std::fmt::Display>(e: E) -> PlotError {
     PlotError(e.to_string())
 }
 
-const COLORS: [RGBColor; 8] = [
+// Twelve distinguishable colours: a knee's ten bundles and its two contacts in one chart.
+const COLORS: [RGBColor; 12] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -95,6 +96,10 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(23, 190, 207),
     RGBColor(140, 86, 75),
     RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(227, 119, 194),
+    RGBColor(0, 0, 0),
+    RGBColor(0, 0, 128),
 ];
 
 /// A line of the chart's first palette colours, with its legend entry.
@@ -355,14 +360,28 @@ pub fn time_history(
     t: &[f64],
     series: &[(String, Vec<f64>)],
 ) -> Result<Vec<u8>, PlotError> {
-    render!(format, draw_time_history(title, quantity, t, series))
+    lines(format, title, "time [s]", quantity, t, series)
 }
 
-fn draw_time_history<DB: DrawingBackend>(
+/// Lines over a common abscissa `x` (labelled `x_label`, with its unit), one per series,
+/// with a legend: time histories, quantities along a parameter.
+pub fn lines(
+    format: Format,
+    title: &str,
+    x_label: &str,
+    quantity: &str,
+    x: &[f64],
+    series: &[(String, Vec<f64>)],
+) -> Result<Vec<u8>, PlotError> {
+    render!(format, draw_lines(title, x_label, quantity, x, series))
+}
+
+fn draw_lines<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
+    x_label: &str,
     quantity: &str,
-    t: &[f64],
+    x: &[f64],
     series: &[(String, Vec<f64>)],
 ) -> Result<(), PlotError> {
     {
@@ -374,11 +393,11 @@ fn draw_time_history<DB: DrawingBackend>(
             .margin_right(30)
             .x_label_area_size(40)
             .y_label_area_size(90)
-            .build_cartesian_2d(t[0]..t[t.len() - 1], y0..y1)
+            .build_cartesian_2d(x[0]..x[x.len() - 1], y0..y1)
             .map_err(err)?;
         chart
             .configure_mesh()
-            .x_desc("time [s]")
+            .x_desc(x_label)
             .y_desc(quantity)
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
@@ -387,7 +406,7 @@ fn draw_time_history<DB: DrawingBackend>(
             let color = COLORS[i % COLORS.len()];
             labelled_line(
                 &mut chart,
-                t.iter().copied().zip(v.iter().copied()),
+                x.iter().copied().zip(v.iter().copied()),
                 color,
                 name.as_str(),
             )?;

@@ -128,7 +128,10 @@ fn relative_error(got: &[Vec<f64>], reference: &[Vec<f64>]) -> f64 {
             .iter()
             .map(|y| (y[j] - reference[0][j]).abs())
             .fold(0.0, f64::max);
-        if amp == 0.0 {
+        // A component that does not move (a prescribed coordinate held by its constraint)
+        // has an "amplitude" of round-off: nothing to measure against.
+        let size = reference.iter().map(|y| y[j].abs()).fold(0.0, f64::max);
+        if amp <= 1e-12 * (1.0 + size) {
             continue;
         }
         for (g, r) in got.iter().zip(reference) {

@@ -471,7 +471,7 @@ fn a_failed_simulation_exits_1_with_one_line() {
 fn every_command_works_for_every_model() {
     let list = json(&["list", "--format", "json"]);
     let models = list.as_array().unwrap();
-    assert_eq!(models.len(), 10);
+    assert_eq!(models.len(), 12);
     for m in models {
         let id = m["id"].as_str().unwrap();
         let n = m["coordinates"].as_array().unwrap().len();

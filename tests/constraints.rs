@@ -604,6 +604,28 @@ fn constraint_derivatives_match_automatic_differentiation() {
         udd: [-3.0].into(),
     };
     oracle_check(&crank, &s, &[3.0, -0.2]);
+    // The knees' contacts (condyle on plateau, two spheres on two planes) and the prescribed
+    // flexion, at flexed, glided and rotated poses.
+    let knee = models::knee_sagittal::Model::with_preset("standing").unwrap();
+    let s = State::<3, 3> {
+        t: 0.0,
+        q: [2e-3, -1e-3, 0.7].into(),
+        qd: [0.1, -0.05, 2.0].into(),
+        u: [1e-3, 0.05, 30.0].into(),
+        ud: [0.02, 0.3, 100.0].into(),
+        udd: [4.0, -2.0, 0.0].into(),
+    };
+    oracle_check(&knee, &s, &[450.0, -20.0]);
+    let knee = models::knee_3d::Model::with_preset("standing").unwrap();
+    let s = State::<6, 3> {
+        t: 0.0,
+        q: [2e-3, -1e-3, 1.5e-3, 0.7, -0.03, 0.15].into(),
+        qd: [0.1, -0.05, 0.08, 2.0, -0.4, 1.1].into(),
+        u: [1e-3, 0.05, 30.0].into(),
+        ud: [0.02, 0.3, 100.0].into(),
+        udd: [4.0, -2.0, 0.0].into(),
+    };
+    oracle_check(&knee, &s, &[260.0, 190.0, -20.0]);
 }
 
 /// The linearisation of a constrained model at its equilibrium includes the constraint

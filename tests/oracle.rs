@@ -109,12 +109,14 @@ where
         let cj = column(LinVar::V(j));
         let k_col: Vec<f64> = (0..N).map(|i| lin.k[(i, j)]).collect();
         let c_col: Vec<f64> = (0..N).map(|i| lin.c[(i, j)]).collect();
+        // Each column relative to itself, or to its matrix where the column is exactly zero
+        // (the oracle's dual numbers give the round-off of cancelling Coriolis terms there).
         assert!(
-            relative_error(&k_col, &kj) <= tol,
+            relative_error_at_scale(&k_col, &kj, 1e-3 * lin.k.amax()) <= tol,
             "K column {j}: {k_col:?} vs {kj:?}"
         );
         assert!(
-            relative_error(&c_col, &cj) <= tol,
+            relative_error_at_scale(&c_col, &cj, 1e-3 * lin.c.amax()) <= tol,
             "C column {j}: {c_col:?} vs {cj:?}"
         );
     }
@@ -327,6 +329,51 @@ proptest! {
         prop_assert!(close(model.kinetic_energy(&q, &qd, &[u], &[ud], t), test_chain::kinetic(&p, &cq, &cv, &iu, &idu)));
         prop_assert!(close(model.potential_energy(&q, &qd, &[u], &[ud], t), test_chain::potential(&p, &cq, &iu, t)));
         prop_assert!(close(model.dissipation_function(&q, &qd, &[u], &[ud], t), test_chain::dissipation(&p, &cq, &cv, &idu)));
+    }
+}
+
+// The knees: each case re-derives the whole model from its embedded text (the 3-D knee's
+// derivation takes most of a second in a debug build), so fewer cases.
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    #[test]
+    fn sagittal_knee_three_ways(
+        q in prop::array::uniform3(-1.0f64..1.0),
+        qd in prop::collection::vec(-1.0f64..1.0, 3),
+        u in prop::array::uniform3(-1.0f64..1.0),
+    ) {
+        // Poses over the flexion range, with the tibia glided by up to 5 mm and lifted by 2 mm,
+        // and the published law or the seed's: the ligaments cross their slack and toe limits.
+        let mut p = models::knee_sagittal::standing();
+        p.law = if u[2] > 0.0 { 1.0 } else { 0.0 };
+        let model = models::knee_sagittal::Model::new(p);
+        let q = [5e-3 * q[0], 2e-3 * q[1], 0.85 + 0.9 * q[2]];
+        let qd = [0.3 * qd[0], 0.3 * qd[1], 5.0 * qd[2]];
+        let mut s = state::<3, 3>(&q, &qd, [0.0; 3], 0.0);
+        s.u = [4e-3 * u[0], 0.1 * u[1], 200.0 * u[2]].into();
+        s.ud = [0.2 * u[1], 2.0 * u[2], 1e3 * u[0]].into();
+        s.udd = [50.0 * u[2], 30.0 * u[0], 0.0].into();
+        check(&model, &s);
+    }
+
+    #[test]
+    fn three_dimensional_knee_three_ways(
+        q in prop::collection::vec(-1.0f64..1.0, 6),
+        qd in prop::collection::vec(-1.0f64..1.0, 6),
+        u in prop::array::uniform3(-1.0f64..1.0),
+    ) {
+        let mut p = models::knee_3d::standing();
+        p.law = if u[2] > 0.0 { 1.0 } else { 0.0 };
+        p.quadriceps = 300.0 * (1.0 + u[1]);
+        let model = models::knee_3d::Model::new(p);
+        let q = [5e-3 * q[0], 2e-3 * q[1], 3e-3 * q[2], 0.85 + 0.9 * q[3], 0.05 * q[4], 0.25 * q[5]];
+        let qd: Vec<f64> = qd.iter().enumerate().map(|(i, v)| if i < 3 { 0.3 * v } else { 3.0 * v }).collect();
+        let mut s = state::<6, 3>(&q, &qd, [0.0; 3], 0.0);
+        s.u = [4e-3 * u[0], 0.1 * u[1], 200.0 * u[2]].into();
+        s.ud = [0.2 * u[1], 2.0 * u[2], 1e3 * u[0]].into();
+        s.udd = [50.0 * u[2], 30.0 * u[0], 0.0].into();
+        check(&model, &s);
     }
 }
 

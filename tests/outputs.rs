@@ -72,6 +72,31 @@ fn output_rates_match_automatic_differentiation() {
             udd: [-4.0 + x].into(),
         };
         check(&pendulum, &s, &SVector::from([1.0, -2.0 * x, 0.5]));
+        // The knees' ligament strains and tensions across slack, toe and linear regions.
+        let knee = models::knee_sagittal::Model::with_preset("standing").unwrap();
+        let s = State::<3, 3> {
+            t: 0.0,
+            q: [2e-3 * x.cos(), -1e-3 * x, 0.3 * x].into(),
+            qd: [0.1, -0.05 * x, 2.0 - x].into(),
+            u: [1e-3, 0.05, 30.0].into(),
+            ud: [0.02, 0.3, 100.0].into(),
+            udd: [4.0, -2.0, 0.0].into(),
+        };
+        check(&knee, &s, &SVector::from([3.0 - x, 0.5 * x, 20.0]));
+        let knee = models::knee_3d::Model::with_preset("seed_law").unwrap();
+        let s = State::<6, 3> {
+            t: 0.0,
+            q: [2e-3, -1e-3 * x, 1.5e-3, 0.3 * x, -0.03, 0.05 * x].into(),
+            qd: [0.1, -0.05, 0.08 * x, 2.0, -0.4, 1.1].into(),
+            u: [1e-3, 0.05, 30.0].into(),
+            ud: [0.02, 0.3, 100.0].into(),
+            udd: [4.0, -2.0, 0.0].into(),
+        };
+        check(
+            &knee,
+            &s,
+            &SVector::from([1.0, -2.0 * x, 0.5, 10.0, -3.0, 7.0]),
+        );
     }
 }
 
@@ -95,7 +120,11 @@ fn units_are_documented() {
             .chain(flat_units(m.input_fields()))
             .chain(flat_units(m.output_fields()))
         {
-            assert!(["m", "rad"].contains(&u), "{}: unit '{u}'", info.id);
+            assert!(
+                ["m", "rad", "N", "1"].contains(&u),
+                "{}: unit {u:?}",
+                info.id
+            );
         }
     }
 }

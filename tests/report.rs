@@ -59,16 +59,47 @@ fn the_report_covers_every_model() {
             "weighted",
             "multipliers",
             "compared",
+            "path-forces",
+            "path-pose",
+            "path-rotations",
+            "path-frequencies",
+            "path-response",
+            "ligament-law",
         ]
         .map(count)
     };
-    assert_eq!(per_model("elbow-2dof"), [1, 1, 1, 1, 1, 0, 0]);
-    assert_eq!(per_model("elbow-2dof-rigid"), [0, 1, 1, 1, 1, 1, 0]);
-    assert_eq!(per_model("body-4dof-iso-maxwell"), [1, 1, 1, 1, 1, 0, 1]);
-    assert_eq!(images.len(), 5 * models::catalog().len() + 1);
+    assert_eq!(
+        per_model("elbow-2dof"),
+        [1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0]
+    );
+    assert_eq!(
+        per_model("elbow-2dof-rigid"),
+        [0, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0]
+    );
+    assert_eq!(
+        per_model("body-4dof-iso-maxwell"),
+        [1, 1, 1, 1, 1, 0, 1, 0, 0, 0, 0, 0, 0]
+    );
+    // The knees: no exposure (no standard weights a knee's vibration), their contacts'
+    // multipliers, and the passive flexion (the sagittal knee's only rotation is the
+    // prescribed flexion).
+    assert_eq!(
+        per_model("knee-sagittal"),
+        [1, 1, 1, 1, 0, 1, 0, 1, 1, 0, 1, 1, 1]
+    );
+    assert_eq!(
+        per_model("knee-3d"),
+        [1, 1, 1, 1, 0, 1, 0, 1, 1, 1, 1, 1, 1]
+    );
+    assert_eq!(
+        images.len(),
+        5 * (models::catalog().len() - 2) + 1 + 10 + 11
+    );
+    // The knees' tables along the flexion, with the contact forces.
+    assert!(html.contains("Equilibria along posture"));
     // Every model's exposure: the simulated history's a_w within 1 % of the steady state's
     // |W·H| × 1 m/s² (the weighting filter starts from rest).
-    for info in models::catalog().iter() {
+    for info in models::catalog().iter().filter(|i| i.exposure.is_some()) {
         let section = html
             .split(&format!("<section id=\"{}\">", info.id))
             .nth(1)

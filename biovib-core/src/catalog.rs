@@ -27,6 +27,12 @@ pub struct ModelInfo {
     pub comparison: Option<Comparison>,
     /// The vibration exposure the report computes for the model, if any.
     pub exposure: Option<ExposureSpec>,
+    /// The multipliers that are unilateral contact forces (must stay ≥ 0: a negative one means
+    /// the contact would pull, the bodies would separate). The model holds every constraint
+    /// as bilateral; `simulate` and the report flag the states where one of these is negative.
+    pub contacts: Vec<usize>,
+    /// The equilibrium path the report draws along a parameter, if any.
+    pub path: Option<PathSpec>,
     build: Builder,
 }
 
@@ -43,6 +49,29 @@ pub struct ExposureSpec {
     pub path: String,
     /// Frequency of the reference excitation, Hz.
     pub frequency_hz: f64,
+}
+
+/// The equilibrium path the report draws: static equilibria, constraint forces, outputs and
+/// natural frequencies along `parameter` (see
+/// [`equilibrium_path`](crate::analysis::equilibrium_path)) — the knees' passive flexion.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathSpec {
+    /// The parameter swept (an angle in rad is drawn in degrees).
+    pub parameter: String,
+    /// First value.
+    pub from: f64,
+    /// Last value.
+    pub to: f64,
+    /// Number of values.
+    pub points: usize,
+    /// Outputs drawn as forces along the path (ligament tensions, N).
+    pub forces: Vec<String>,
+    /// Outputs drawn as the path's geometry (translations, contact points, m).
+    pub geometry: Vec<String>,
+    /// The output whose response to the first input is drawn at a few values of the path.
+    pub response: String,
+    /// Whether to draw the ligament force–elongation laws (published and the seed's).
+    pub ligament_law: bool,
 }
 
 /// A comparison the report draws: the transmissibility of one coordinate in this model and
@@ -98,6 +127,8 @@ impl ModelInfo {
             presets,
             comparison: None,
             exposure: None,
+            contacts: Vec::new(),
+            path: None,
             build,
         }
     }
@@ -116,6 +147,19 @@ impl ModelInfo {
             path: path.to_string(),
             frequency_hz,
         });
+        self
+    }
+
+    /// The entry with multipliers `indices` marked as contact forces (see
+    /// [`ModelInfo::contacts`]).
+    pub fn with_contacts(mut self, indices: &[usize]) -> ModelInfo {
+        self.contacts = indices.to_vec();
+        self
+    }
+
+    /// The entry with an equilibrium path for the report (see [`PathSpec`]).
+    pub fn along(mut self, path: PathSpec) -> ModelInfo {
+        self.path = Some(path);
         self
     }
 

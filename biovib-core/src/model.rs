@@ -390,6 +390,9 @@ pub struct Structure {
     /// M, C, K and the input matrices depend on the parameters only and f has no explicit
     /// time: the equations are linear with constant coefficients (and exactly solvable).
     pub linear: bool,
+    /// The forcing switches between branches (a piecewise law such as a tension-only
+    /// ligament): its derivatives jump where a branch changes.
+    pub piecewise: bool,
 }
 
 /// One field of a model struct (`Params`, `Coords`, `Inputs` or `Outputs`).

@@ -8,7 +8,7 @@
 #![warn(missing_docs)]
 
 use biovib_core::analysis::Weighting::{Wh, Wk};
-use biovib_core::catalog::{Catalog, ModelInfo};
+use biovib_core::catalog::{Catalog, ModelInfo, PathSpec};
 
 /// Reference excitations of the report's exposures: a sinusoidal input acceleration of
 /// 1 m/s² r.m.s. at a frequency typical of the exposure — 5 Hz for the whole body (vehicle
@@ -25,6 +25,8 @@ pub mod elbow_2dof_rigid;
 pub mod hand_arm_3dof_pendulum;
 pub mod hand_arm_3dof_suggs_mishoe;
 pub mod hand_arm_8dof;
+pub mod knee_3d;
+pub mod knee_sagittal;
 
 /// The natural pulsations and frequencies exactly as the seed prints them, for the models whose
 /// tables it computes (JSON: `models.<id>.omega_rad_s`, `freq_hz`, `seed_section`, `notes`).
@@ -35,6 +37,27 @@ macro_rules! entry {
     ($m:ident, $id:literal, $source:literal) => {
         ModelInfo::compiled::<$m::Model, { $m::DOF }, { $m::INPUT_COUNT }>($id, $source)
     };
+}
+
+/// The knees' passive flexion for the report: 0–90° in 5° steps, every bundle's tension, the
+/// contact path, and the tuberosity's anterior response to the floor's vibration.
+fn passive_flexion(geometry: &[&str]) -> PathSpec {
+    PathSpec {
+        parameter: "posture".into(),
+        from: 0.0,
+        to: std::f64::consts::FRAC_PI_2,
+        points: 19,
+        forces: [
+            "acl_am", "acl_pl", "pcl_al", "pcl_pm", "mcl_s", "mcl_d", "mcl_p", "lcl", "pfl",
+            "capsule",
+        ]
+        .iter()
+        .map(|b| format!("{b}_force"))
+        .collect(),
+        geometry: geometry.iter().map(|g| g.to_string()).collect(),
+        response: "drawer".into(),
+        ligament_law: true,
+    }
 }
 
 /// Every model, in catalog order.
@@ -100,5 +123,17 @@ pub fn catalog() -> Catalog {
             "floor-to-head",
             WHOLE_BODY_HZ,
         ),
+        // The knees' contact forces are multipliers 0 (and 1): compressive when positive.
+        entry!(knee_sagittal, "knee-sagittal", "seed §5.2")
+            .with_contacts(&[0])
+            .along(passive_flexion(&["contact_ap"])),
+        entry!(knee_3d, "knee-3d", "seed §5.2")
+            .with_contacts(&[0, 1])
+            .along(passive_flexion(&[
+                "medial_contact_x",
+                "medial_contact_z",
+                "lateral_contact_x",
+                "lateral_contact_z",
+            ])),
     ])
 }

@@ -26,6 +26,7 @@ mod params;
 mod progress;
 mod report;
 mod simulate;
+mod sweep;
 mod weighting;
 
 use std::ffi::OsString;
@@ -110,6 +111,9 @@ enum Command {
     Frf(frf::FrfArgs),
     /// Time history under prescribed inputs, from the static equilibrium by default.
     Simulate(simulate::SimulateArgs),
+    /// Static equilibria along one parameter: coordinates, constraint forces, outputs and
+    /// natural frequencies at each value (a knee's passive flexion).
+    Sweep(sweep::SweepArgs),
     /// A frequency weighting of ISO 2631-1 (whole body) or ISO 5349-1 (hand-arm), tabulated.
     Weighting(weighting::WeightingArgs),
     /// Weighted r.m.s., MTVV, VDV, crest factor, A(8) and the EU Directive's action and limit
@@ -231,6 +235,7 @@ pub fn run(
         Command::Frf(a) => a.run(ctx, out),
         Command::Simulate(a) => a.run(ctx, out),
         Command::Eval(a) => a.run(ctx, out),
+        Command::Sweep(a) => a.run(ctx, out),
         Command::Weighting(a) => a.run(ctx, out),
         Command::Exposure(a) => a.run(ctx, out),
     }

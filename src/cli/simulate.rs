@@ -185,6 +185,18 @@ struct Recorder<'a> {
     /// The CSV header, written with the first sample (so that a run refused before it starts
     /// writes nothing).
     header: Option<String>,
+    /// Least and largest value of each multiplier over the samples.
+    multiplier_range: Vec<(f64, f64)>,
+    /// For each contact multiplier (its index): samples where it pulls, and the first time.
+    lift_off: Vec<LiftOff>,
+}
+
+/// Where a contact force went negative: the contact would pull (the bodies separate).
+#[derive(Clone, Copy, Debug)]
+struct LiftOff {
+    multiplier: usize,
+    samples: usize,
+    first_t: Option<f64>,
 }
 
 impl Recorder<'_> {
@@ -215,6 +227,19 @@ impl Recorder<'_> {
                 for (column, v) in columns.iter_mut().zip(values) {
                     column.push(*v);
                 }
+            }
+        }
+        for (range, &l) in self.multiplier_range.iter_mut().zip(sample.multipliers) {
+            *range = (range.0.min(l), range.1.max(l));
+        }
+        for c in &mut self.lift_off {
+            if sample
+                .multipliers
+                .get(c.multiplier)
+                .is_some_and(|&l| l < 0.0)
+            {
+                c.samples += 1;
+                c.first_t.get_or_insert(t);
             }
         }
         if let Some((ts, q)) = &mut self.plot
@@ -373,6 +398,17 @@ impl SimulateArgs {
             plot: plot_format.map(|_| (Vec::new(), vec![Vec::new(); n])),
             line: String::new(),
             header: Some(header.join(",") + "\n"),
+            multiplier_range: vec![(f64::INFINITY, f64::NEG_INFINITY); model.constraint_count()],
+            lift_off: o
+                .info
+                .contacts
+                .iter()
+                .map(|&multiplier| LiftOff {
+                    multiplier,
+                    samples: 0,
+                    first_t: None,
+                })
+                .collect(),
         };
         let mut progress = Progress::simulated(self.t_end);
         let result = simulate_into(
@@ -409,6 +445,18 @@ impl SimulateArgs {
                 format_number(initial.moved_qd)
             );
         }
+        for c in recorder.lift_off.iter().filter(|c| c.samples > 0) {
+            eprintln!(
+                "warning: {id}: contact force lambda_{} is negative (the contact would pull: \
+                 the bodies separate) at {} of {} samples, first at t = {} s, least {}; \
+                 the model holds the contact, so these samples are not physical",
+                c.multiplier,
+                c.samples,
+                summary.samples,
+                format_number(c.first_t.unwrap_or(f64::NAN)),
+                format_number(recorder.multiplier_range[c.multiplier].0),
+            );
+        }
         if let (Some(f), Some((ts, q))) = (plot_format, &recorder.plot) {
             // Motion about the start: the coordinates' static values can dwarf the vibration.
             let series: Vec<(String, Vec<f64>)> = coords
@@ -443,6 +491,14 @@ impl SimulateArgs {
                         "q": c.initial.moved_q,
                         "qd": c.initial.moved_qd,
                     },
+                    "multipliers": recorder.multiplier_range.iter().map(|(lo, hi)| json!({
+                        "min": lo, "max": hi,
+                    })).collect::<Vec<_>>(),
+                    "lift_off": recorder.lift_off.iter().map(|c| json!({
+                        "multiplier": c.multiplier,
+                        "samples": c.samples,
+                        "first_t": c.first_t,
+                    })).collect::<Vec<_>>(),
                 }),
             );
             v.insert("t".into(), json!(ts));

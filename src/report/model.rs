@@ -128,6 +128,8 @@ pub struct ModelReport {
     pub figures: Vec<Figure>,
     /// The exposure at the reference excitation, for whole-body and hand-arm models.
     pub exposure: Option<ExposureSummary>,
+    /// The equilibrium path (a knee's passive flexion), if the catalog asks for one.
+    pub path: Option<super::PathSummary>,
     /// The parameter file applied, if any.
     pub parameters_from: Option<String>,
 }
@@ -292,6 +294,16 @@ impl ModelReport {
             }
             None => None,
         };
+        let path = match &info.path {
+            Some(spec) => {
+                let (summary, path_figures) =
+                    super::path::path_section(id, preset, model, spec, &info.contacts)
+                        .map_err(fail)?;
+                figures.extend(path_figures);
+                Some(summary)
+            }
+            None => None,
+        };
         Ok(ModelReport {
             id: id.to_string(),
             title: info.title.clone(),
@@ -307,6 +319,7 @@ impl ModelReport {
             damped,
             figures,
             exposure,
+            path,
             parameters_from: parameters_from.map(str::to_string),
         })
     }
@@ -640,14 +653,15 @@ fn figures(
     }
     let t_end = (10.0 / f1).min(2.0);
     let amplitude = 1e-3;
-    let signals = vec![
-        Signal::Sines(vec![Sine {
+    // The first input vibrates, the others stay at zero.
+    let mut signals = vec![Signal::Zero; inputs.len()];
+    if let Some(first) = signals.first_mut() {
+        *first = Signal::Sines(vec![Sine {
             amplitude,
             frequency_hz: f1,
             phase_rad: 0.0,
         }]);
-        inputs.len().min(1)
-    ];
+    }
     let options = Options {
         t_end,
         dt_out: t_end / 400.0,

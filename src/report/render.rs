@@ -144,6 +144,32 @@ fn section(r: &ModelReport) -> Markup {
                     }
                 }
             }
+            @if let Some(p) = &r.path {
+                h3 { "Equilibria along " (p.parameter) }
+                p {
+                    "Static equilibrium at each value, searched from the previous one; the "
+                    "multipliers λ are the constraint forces (λ" sub { "k" } " of a contact in N, "
+                    "positive pressing"
+                    @if !p.contacts.is_empty() { ", negative where the contact would pull" }
+                    "), the frequencies those of the undamped modes about it."
+                }
+                table {
+                    tr {
+                        th { (p.parameter) " [" (p.unit) "]" }
+                        th { "λ" }
+                        th { "f [Hz]" }
+                        th { "bundles carrying load [N]" }
+                    }
+                    @for row in &p.rows {
+                        tr {
+                            td { (format!("{:.1}", row.value)) }
+                            td { (row.multipliers.iter().map(|l| format!("{l:.1}")).collect::<Vec<_>>().join(", ")) }
+                            td { (row.freq_hz.iter().map(|f| format!("{f:.2}")).collect::<Vec<_>>().join(", ")) }
+                            td { (row.loaded.iter().map(|(n, f)| format!("{n} {f:.0}")).collect::<Vec<_>>().join(", ")) }
+                        }
+                    }
+                }
+            }
             @for f in &r.figures {
                 figure {
                     img src=(f.file) alt=(f.caption) width="900" height="620";

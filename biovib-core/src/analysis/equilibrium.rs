@@ -146,12 +146,19 @@ fn constrained_equilibrium(
         Ok((unbalanced.amax(), values.phi.amax()))
     };
     let (mut force, mut phi) = residual(&s, &mut f, &mut values)?;
+    // Once within tolerance, one more Newton step polishes the forces to round-off (the
+    // tolerance is relative to the stiffest spring; the balance of the soft ones is wanted
+    // too), kept only if it improves.
+    let mut polishing = false;
     for iteration in 0..MAX_ITERATIONS {
         let lin = model.linearize(&s, &zero)?;
         let force_scale = lin.k.amax() * (1.0 + norm(&s.q));
         let length_tol = 1e-14 * (1.0 + norm(&s.q));
         if force <= 1e-13 * force_scale.max(f64::MIN_POSITIVE) && phi <= length_tol {
-            return Ok(s);
+            if polishing {
+                return Ok(s);
+            }
+            polishing = true;
         }
         let lambda = balancing_multipliers(model, &s, &zero, &values)?;
         let mut kkt = DMatrix::zeros(n + k, n + k);
@@ -193,7 +200,7 @@ fn constrained_equilibrium(
         if !improved {
             // Re-evaluate at the current iterate (the trials overwrote the buffers).
             (force, _) = residual(&s, &mut f, &mut values)?;
-            if norm(&step.as_slice()[..n]) <= 1e-12 * (1.0 + norm(&s.q)) {
+            if polishing || norm(&step.as_slice()[..n]) <= 1e-12 * (1.0 + norm(&s.q)) {
                 return Ok(s);
             }
             return Err(EquilibriumError::NoConvergence {

@@ -9,6 +9,8 @@
 //! - [`modal_analysis`]: undamped modes of (M, K) and complex modes of (M, C, K) about it.
 //! - [`frequency_response`]: transmissibility, apparent mass and impedance of a
 //!   [`LinearSystem`](crate::model::LinearSystem).
+//! - [`equilibrium_path`]: equilibria, constraint forces, outputs and modes along a parameter.
+//! - [`LigamentLaw`]: the ligament force–elongation law (published and the seed's printed form).
 //! - [`Signal`]: sines, sweeps, sampled inputs, with consistent u, u̇, ü.
 //! - [`simulate_into`] / [`simulate`]: time histories, streamed sample by sample, by exact
 //!   stepping for linear models or adaptive integration (feature `ode`).
@@ -18,11 +20,13 @@ mod dynamic;
 mod equilibrium;
 mod exposure;
 mod frf;
+mod ligament;
 mod modes;
 mod signals;
 #[cfg(feature = "ode")]
 mod simulate;
 mod state_space;
+mod sweep;
 mod weighting;
 
 pub use constraints::{
@@ -36,6 +40,7 @@ pub use exposure::{
     daily_vdv, hours_to_reach_a8, hours_to_reach_vdv, metrics, running_rms,
 };
 pub use frf::{FrequencyResponse, FrfError, MAX_POINTS, Response, frequency_response, sweep};
+pub use ligament::{LigamentLaw, TOE_STRAIN};
 pub use modes::{
     DampedMode, DampedModes, ModalError, Modes, condensed_undamped_modes, damped_modes,
     undamped_modes,
@@ -48,6 +53,7 @@ pub use simulate::{
     Trajectory, choose_method, force_unit, simulate, simulate_dyn, simulate_into,
 };
 pub use state_space::massless_rows;
+pub use sweep::{EquilibriumPoint, SweepError, equilibrium_path};
 pub use weighting::{
     DigitalWeighting, Weighting, WeightingError, WeightingParameters, db_ratio, phase_deg,
     third_octaves,

@@ -2,7 +2,7 @@
 //! model files runs. Both read the same [`Lowered`], so what is tested is what is emitted.
 
 use super::{Equations, System};
-use crate::symbolic::{Id, Node, SymbolKind, Tape};
+use crate::symbolic::{Id, Node, Op, SymbolKind, Tape};
 
 /// The tapes of a model. Every tape's loads are the system's symbols.
 #[derive(Clone, PartialEq, Debug)]
@@ -44,6 +44,8 @@ pub struct Lowered {
     pub diagonal_mass: bool,
     /// The equations are linear with constant coefficients.
     pub linear: bool,
+    /// The forcing switches between branches (a piecewise law, `if` on a value).
+    pub piecewise: bool,
 }
 
 /// The linearisation's blocks after M, in the order of the fields of
@@ -123,6 +125,8 @@ impl Lowered {
         let mut output_jacobian_roots: Vec<Id> = o.jac_q.iter().flatten().copied().collect();
         output_jacobian_roots.extend(o.jac_u.iter().flatten());
         let a = &mut system.arena;
+        let forcing = Tape::build(a, &eq.forcing);
+        let piecewise = forcing.ops.iter().any(|op| matches!(op, Op::Select(..)));
         Lowered {
             n,
             nu,
@@ -134,7 +138,7 @@ impl Lowered {
             constraints: Tape::build(a, &constraint_roots),
             constraint_forces: Tape::build(a, &force_roots),
             mass: Tape::build(a, &upper),
-            forcing: Tape::build(a, &eq.forcing),
+            forcing,
             mass_and_forcing: Tape::build(a, &joint),
             input_forces: Tape::build(a, &eq.input_forces),
             linearization: Tape::build(a, &lin),
@@ -142,6 +146,7 @@ impl Lowered {
             constant_mass,
             diagonal_mass,
             linear,
+            piecewise,
         }
     }
 
@@ -188,6 +193,7 @@ mod tests {
                 constant_mass: true,
                 diagonal_mass: true,
                 linear: true,
+                piecewise: false,
             };
             let mut k = 0;
             for i in 0..n {

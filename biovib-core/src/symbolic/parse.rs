@@ -14,7 +14,7 @@
 
 use std::collections::HashMap;
 
-use super::arena::{Arena, CmpOp, Fun, Id};
+use super::arena::{Arena, CmpOp, Fun, Id, Node};
 
 /// A parse failure with the byte offset where it happened.
 #[derive(Clone, PartialEq, Eq, Debug, thiserror::Error)]
@@ -130,11 +130,19 @@ pub fn parse_with(
         len: src.len(),
         depth: 0,
     };
-    let e = p.sum()?;
-    if p.pos != p.toks.len() {
-        return Err(p.error("unexpected trailing input"));
+    // An expression, or a condition (a named subexpression of a listing can be one: the
+    // shared test of a piecewise law).
+    let first = match p.sum() {
+        Ok(e) if p.pos == p.toks.len() => return Ok(e),
+        Ok(_) => p.error("unexpected trailing input"),
+        Err(e) => e,
+    };
+    p.pos = 0;
+    p.depth = 0;
+    match p.cond() {
+        Ok(c) if p.pos == p.toks.len() => Ok(c),
+        _ => Err(first),
     }
-    Ok(e)
 }
 
 struct Parser<'a> {
@@ -367,6 +375,14 @@ impl Parser<'_> {
             Some(Tok::Op(">=")) => CmpOp::Ge,
             Some(Tok::Op("==")) => CmpOp::Eq,
             Some(Tok::Op("!=")) => CmpOp::Ne,
+            // A named condition (a listing's shared test) stands for itself.
+            _ if matches!(
+                self.arena.node(a),
+                Node::Cmp(..) | Node::And(..) | Node::Or(..) | Node::Not(..)
+            ) =>
+            {
+                return Ok(a);
+            }
             _ => return Err(self.error("expected a comparison")),
         };
         self.pos += 1;
@@ -408,6 +424,24 @@ mod tests {
     }
 
     /// Deep nesting is an error, never a stack overflow.
+    #[test]
+    fn a_condition_reads_back() {
+        let mut a = Arena::new();
+        a.declare("x", SymbolKind::Free).unwrap();
+        for src in ["x <= 2", "x/3 - 1 > 0 && !(x == 1)"] {
+            let c = parse(&mut a, src).unwrap();
+            let text = infix(&a, c);
+            assert_eq!(parse(&mut a, &text).unwrap(), c, "{src}");
+        }
+        // A named condition inside `if`, as a listing's shared test is used.
+        let w = parse(&mut a, "x <= 2").unwrap();
+        let names = HashMap::from([("w".to_string(), w)]);
+        let e = parse_with(&mut a, "if(w, 1, x)", &names).unwrap();
+        assert_eq!(e, parse(&mut a, "if(x <= 2, 1, x)").unwrap());
+        let err = parse(&mut a, "x <= 2 +").unwrap_err();
+        assert!(err.message.contains("expected"), "{err:?}");
+    }
+
     #[test]
     fn deep_nesting_is_refused() {
         let mut a = Arena::new();

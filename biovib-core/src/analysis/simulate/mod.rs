@@ -128,7 +128,8 @@ pub const RTOL_RANGE: (f64, f64) = (1e-14, 0.1);
 /// Absolute tolerances accepted.
 pub const ATOL_RANGE: (f64, f64) = (1e-20, 1.0);
 /// How much tighter than asked [`Method::Auto`] sets an adaptive method's local tolerances,
-/// so that the global error stays within about the tolerance asked for.
+/// so that the global error stays within about the tolerance asked for (cubed for a
+/// piecewise forcing, see [`Structure::piecewise`](crate::model::Structure)).
 pub const AUTO_TIGHTENING: f64 = 10.0;
 /// Steps a run may take unless told otherwise.
 pub const DEFAULT_MAX_STEPS: u64 = 50_000_000;
@@ -709,10 +710,19 @@ fn run_method(
             // small enough that a hopeless one stops within a second or so.
             let budget = (1000.0 * estimated).clamp(1e5, limit as f64) as u64;
             // The tolerances bound each step's local error; over a run the errors add up.
-            // `auto` promises the global error, so it steps ten times tighter.
+            // `auto` promises the global error, so it steps ten times tighter — a thousand
+            // times for a piecewise forcing, whose jumping derivatives cost the methods their
+            // order at every switch (measured on the knees' ligaments, rtol 1e-8: 540 × rtol
+            // of global error at ten times tighter, up to 170 × at a hundred — the seed's
+            // literal law, whose stiffness jumps —, at most 6 × at a thousand).
+            let factor = if model.structure().piecewise {
+                AUTO_TIGHTENING.powi(3)
+            } else {
+                AUTO_TIGHTENING
+            };
             let tightened = Options {
-                rtol: (options.rtol / AUTO_TIGHTENING).max(RTOL_RANGE.0),
-                atol: (options.atol / AUTO_TIGHTENING).max(ATOL_RANGE.0),
+                rtol: (options.rtol / factor).max(RTOL_RANGE.0),
+                atol: (options.atol / factor).max(ATOL_RANGE.0),
                 ..*options
             };
             let stepping = if options.method == Method::Auto {

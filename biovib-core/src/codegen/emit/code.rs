@@ -8,10 +8,19 @@ use quote::{format_ident, quote};
 use crate::codegen::tokens::float_literal;
 use crate::symbolic::{CmpOp, Fun, Op, Sym, Tape};
 
+/// How many instructions' temporaries one `let` declares (see [`tape_code`]).
+pub const DECLARATION_GROUP: usize = 128;
+
 /// Straight-line statements for a tape, and the expression of each output.
 ///
-/// Constants and loads are written in place; every other instruction becomes one `let`. A
-/// `sin` and `cos` of the same argument become one `sin_cos` call.
+/// Constants and loads are written in place; every other instruction becomes one assignment
+/// to a temporary. A `sin` and `cos` of the same argument become one `sin_cos` call.
+///
+/// The temporaries are declared [`DECLARATION_GROUP`] at a time (`let (t0, t1, …);`, then
+/// `t0 = …;`) rather than one `let` each: every `let` opens a lexical scope nested in the
+/// previous one, and with debug info LLVM's DWARF writer recurses through that nesting — a
+/// tape of some ten thousand instructions (the three-dimensional knee) overflows rustc's
+/// stack. Grouped declarations keep the depth at a hundredth; the optimised code is the same.
 pub fn tape_code(
     tape: &Tape,
     load: &dyn Fn(Sym) -> TokenStream,
@@ -19,7 +28,8 @@ pub fn tape_code(
     let cos_to_sin = tape.sin_cos_pairs();
     let sin_to_cos: HashMap<usize, usize> = cos_to_sin.iter().map(|(&c, &s)| (s, c)).collect();
     let mut operand: Vec<TokenStream> = Vec::with_capacity(tape.ops.len());
-    let mut stmts = Vec::new();
+    // Each instruction's temporaries and its assignment.
+    let mut assignments: Vec<(Vec<proc_macro2::Ident>, TokenStream)> = Vec::new();
     for (i, op) in tape.ops.iter().enumerate() {
         let t = format_ident!("t{}", i);
         let o = |s: usize| operand[s].clone();
@@ -42,7 +52,10 @@ pub fn tape_code(
                 if i == sin.min(cos) {
                     let (ts, tc) = (format_ident!("t{}", sin), format_ident!("t{}", cos));
                     let x = o(x);
-                    stmts.push(quote!(let (#ts, #tc) = #x.sin_cos();));
+                    assignments.push((
+                        vec![ts.clone(), tc.clone()],
+                        quote!((#ts, #tc) = #x.sin_cos();),
+                    ));
                 }
                 operand.push(quote!(#t));
                 continue;
@@ -130,8 +143,14 @@ pub fn tape_code(
                 quote!(if #c { #a } else { #b })
             }
         };
-        stmts.push(quote!(let #t = #rhs;));
+        assignments.push((vec![t.clone()], quote!(#t = #rhs;)));
         operand.push(quote!(#t));
+    }
+    let mut stmts = Vec::with_capacity(assignments.len() + assignments.len() / 64 + 1);
+    for group in assignments.chunks(DECLARATION_GROUP) {
+        let names = group.iter().flat_map(|(names, _)| names);
+        stmts.push(quote!(let (#(#names,)*);));
+        stmts.extend(group.iter().map(|(_, assignment)| assignment.clone()));
     }
     let outputs = tape.outputs.iter().map(|&s| operand[s].clone()).collect();
     (stmts, outputs)

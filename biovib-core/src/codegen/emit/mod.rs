@@ -130,8 +130,12 @@ pub fn model(c: &mut Compiled, krate: &Path) -> TokenStream {
         None => (TokenStream::new(), TokenStream::new()),
     };
     let scalar = quote!(#krate::Scalar);
-    let (constant_mass, diagonal_mass, linear) =
-        (lowered.constant_mass, lowered.diagonal_mass, lowered.linear);
+    let (constant_mass, diagonal_mass, linear, piecewise) = (
+        lowered.constant_mass,
+        lowered.diagonal_mass,
+        lowered.linear,
+        lowered.piecewise,
+    );
     items.push(quote! {
         /// Number of generalised coordinates.
         pub const DOF: usize = #nl;
@@ -170,6 +174,7 @@ pub fn model(c: &mut Compiled, krate: &Path) -> TokenStream {
             const STRUCTURE: #krate::Structure = #krate::Structure {
                 constant_mass: #constant_mass,
                 diagonal_mass: #diagonal_mass,
+                piecewise: #piecewise,
                 linear: #linear,
             };
 
