@@ -205,6 +205,11 @@ fn sagittal_equilibria_balance() {
         assert!(contact > 0.0, "compressive contact at {}", point.value);
         force[0] -= contact * n[0];
         force[1] -= contact * n[1];
+        eprintln!(
+            "knee-sagittal at {:.0}°: contact {contact:.3} N, unbalanced {:.1e} N",
+            point.value.to_degrees(),
+            force[0].abs().max(force[1].abs())
+        );
         assert!(
             force[0].abs() < 1e-9 && force[1].abs() < 1e-9,
             "unbalanced {force:?} N at flexion {}",
@@ -240,6 +245,13 @@ fn three_dimensional_equilibria_balance() {
             assert!(point.multipliers[k] > 0.0, "contact {k} at {}", point.value);
             force -= point.multipliers[k] * n;
         }
+        eprintln!(
+            "knee-3d at {:.0}°: contacts {:.3}, {:.3} N, unbalanced {:.1e} N",
+            point.value.to_degrees(),
+            point.multipliers[0],
+            point.multipliers[1],
+            force.amax()
+        );
         assert!(
             force.amax() < 1e-9,
             "unbalanced {force:?} N at flexion {}",
@@ -315,6 +327,10 @@ fn energy_is_kept_in_free_vibration() {
         .zip(&run.qd)
         .map(|(q, v)| (energy(q, v) - e0).abs())
         .fold(0.0, f64::max);
+    eprintln!(
+        "energy drift {:.1e} of the motion's energy",
+        worst / kinetic0
+    );
     // Relative to the motion's energy: the integrator's tolerance.
     assert!(
         worst < 1e-7 * kinetic0,
@@ -408,4 +424,52 @@ fn sweep_command() {
     let stderr = String::from_utf8_lossy(&bad.stderr);
     assert!(stderr.contains("unknown parameter 'nope'"), "{stderr}");
     assert_eq!(stderr.lines().count(), 1);
+}
+
+/// A drawer test at 25° of flexion, standing: a 400 N anterior force on the tuberosity first
+/// unloads the PCL (which the stance load has tensed), then the ACL takes it up, and the tibia
+/// translates anteriorly. (Lenhart et al.'s strand model translates 6–7 mm per 100 N there
+/// without the stance load; the lumped bundles here are compared, not fitted: measured
+/// 6.6 mm sagittal and 9.0 mm in 3-D for the 400 N, i.e. three to four times stiffer.)
+#[test]
+fn the_acl_resists_an_anterior_drawer() {
+    for id in ["knee-sagittal", "knee-3d"] {
+        let info = models::catalog().find(id).unwrap().clone();
+        let mut model = info.build("standing").unwrap();
+        let mut p = model.parameter_values();
+        let i = model
+            .parameters()
+            .iter()
+            .position(|n| *n == "posture")
+            .unwrap();
+        p[i] = 25f64.to_radians();
+        model.set_parameter_values(&p).unwrap();
+        let model = model.as_ref();
+        let names = model.outputs();
+        let at = |load: f64| {
+            let mut guess = biovib_core::analysis::DynState::at_rest(&model.rest_guess(), 3);
+            guess.u[2] = load;
+            let s = biovib_core::analysis::static_equilibrium(model, &guess).unwrap();
+            let mut out = biovib_core::OutputValues::zeros(names.len());
+            model
+                .output_values(&s, &vec![0.0; model.dof()], &mut out)
+                .unwrap();
+            let get = |n: &str| out.y[names.iter().position(|o| *o == n).unwrap()];
+            let forces: Vec<String> = BUNDLES
+                .iter()
+                .map(|b| format!("{b} {:.0}", get(&format!("{b}_force"))))
+                .collect();
+            eprintln!("{id} at {load} N: {}", forces.join(", "));
+            (get("drawer"), get("acl_am_force") + get("acl_pl_force"))
+        };
+        let (x0, acl0) = at(0.0);
+        let (x1, acl1) = at(400.0);
+        eprintln!(
+            "{id}: drawer {:.2} mm for 400 N, ACL {acl0:.1} N → {acl1:.1} N",
+            1e3 * (x1 - x0)
+        );
+        assert!(x1 - x0 > 1e-4, "{id}: the tibia moves anteriorly");
+        assert!(acl1 - acl0 > 100.0, "{id}: the ACL takes up the load");
+        assert_eq!(acl0, 0.0, "{id}: slack at 25° under the stance load alone");
+    }
 }

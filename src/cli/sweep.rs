@@ -8,7 +8,7 @@ use serde_json::{Map, Value, json};
 use super::args::{ModelArgs, finite, points};
 use super::frf::FrfFormat;
 use super::{CliError, Context, usage};
-use crate::analysis::{SweepError, equilibrium_path, sweep};
+use crate::analysis::{SweepError, equilibrium_path, parameter_values};
 use crate::biovib_core::flat_units;
 
 /// `biovib sweep <id> --param NAME --from A --to B [--points N]`.
@@ -19,7 +19,7 @@ pub struct SweepArgs {
     /// The parameter to sweep (flattened name, `k_0` for an array element; see `biovib params`).
     #[arg(long)]
     param: String,
-    /// First value, in the parameter's unit (SI: rad for an angle).
+    /// First value, in the parameter's unit (SI: rad for an angle); the values may descend.
     #[arg(long, allow_hyphen_values = true, value_parser = finite)]
     from: f64,
     /// Last value.
@@ -36,7 +36,7 @@ pub struct SweepArgs {
 
 impl SweepArgs {
     pub fn run(&self, ctx: &Context, out: &mut dyn Write) -> Result<(), CliError> {
-        let values = sweep(self.from, self.to, self.points, false)
+        let values = parameter_values(self.from, self.to, self.points)
             .map_err(|e| usage(format!("--from/--to/--points: {e}")))?;
         let mut o = ctx.open(&self.model)?;
         let id = o.info.id.clone();
@@ -46,6 +46,19 @@ impl SweepArgs {
             other => CliError::Failed(format!("{id}: {other}")),
         })?;
         let model = o.model.as_ref();
+        for p in &path {
+            for &k in &o.info.contacts {
+                if let Some(&l) = p.multipliers.get(k).filter(|l| **l < 0.0) {
+                    eprintln!(
+                        "warning: {id}: at {} = {} the contact force lambda_{k} is negative ({}): \
+                         the contact would pull, so this equilibrium is not physical",
+                        self.param,
+                        super::readable(p.value),
+                        super::readable(l)
+                    );
+                }
+            }
+        }
         let coords = model.coordinates();
         let outputs = model.outputs();
         let k = model.constraint_count();

@@ -282,7 +282,8 @@ impl ModelReport {
             });
         }
 
-        let mut figures = figures(id, preset, model, &coords, &inputs).map_err(fail)?;
+        let mut figures =
+            figures(id, preset, model, &coords, &inputs, &info.contacts).map_err(fail)?;
         if let (Some(c), Some(other)) = (&info.comparison, compared) {
             figures.push(comparison(id, preset, model, c, other).map_err(fail)?);
         }
@@ -555,6 +556,33 @@ fn comparison(
     })
 }
 
+/// What a run's contact forces did: their least values, and the samples where one pulls.
+fn contact_note(multipliers: &[Vec<f64>], contacts: &[usize]) -> String {
+    if contacts.is_empty() {
+        return String::new();
+    }
+    let parts: Vec<String> = contacts
+        .iter()
+        .map(|&k| {
+            let least = multipliers
+                .iter()
+                .map(|l| l[k])
+                .fold(f64::INFINITY, f64::min);
+            let pulling = multipliers.iter().filter(|l| l[k] < 0.0).count();
+            if pulling > 0 {
+                format!(
+                    "contact λ{k} at least {least:.1} N — negative at {pulling} of {} samples: \
+                     the contact would lift off there",
+                    multipliers.len()
+                )
+            } else {
+                format!("contact λ{k} at least {least:.1} N, compressive throughout")
+            }
+        })
+        .collect();
+    format!("; {}", parts.join("; "))
+}
+
 /// Mode shapes, transmissibility and apparent mass, and a time history.
 fn figures(
     id: &str,
@@ -562,6 +590,7 @@ fn figures(
     model: &dyn DynModel,
     coords: &[&str],
     inputs: &[&str],
+    contacts: &[usize],
 ) -> Result<Vec<Figure>, String> {
     let a = modal_analysis(model).map_err(|e| e.to_string())?;
     let n = model.dof();
@@ -713,8 +742,9 @@ fn figures(
                 &series,
             ))?,
             caption: format!(
-                "Multipliers of the constraints over the same run (largest residual {:.1e})",
-                traj.constraints.residual_max
+                "Multipliers of the constraints over the same run (largest residual {:.1e}){}",
+                traj.constraints.residual_max,
+                contact_note(&traj.multipliers, contacts)
             ),
         });
     }

@@ -5,7 +5,7 @@
 use super::model::Figure;
 use crate::analysis::{
     EquilibriumPoint, LigamentLaw, TOE_STRAIN, equilibrium_path, frequency_response,
-    output_response, sweep,
+    output_response, parameter_values, sweep,
 };
 use crate::catalog::PathSpec;
 use crate::{DynModel, plot};
@@ -48,7 +48,7 @@ pub fn path_section(
     contacts: &[usize],
 ) -> Result<(PathSummary, Vec<Figure>), String> {
     let render = |bytes: Result<Vec<u8>, plot::PlotError>| bytes.map_err(|e| e.to_string());
-    let values = sweep(spec.from, spec.to, spec.points, false).map_err(|e| e.to_string())?;
+    let values = parameter_values(spec.from, spec.to, spec.points).map_err(|e| e.to_string())?;
     let mut swept = model.boxed_clone();
     let points =
         equilibrium_path(swept.as_mut(), &spec.parameter, &values).map_err(|e| e.to_string())?;

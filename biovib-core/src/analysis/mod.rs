@@ -53,7 +53,7 @@ pub use simulate::{
     Trajectory, choose_method, force_unit, simulate, simulate_dyn, simulate_into,
 };
 pub use state_space::massless_rows;
-pub use sweep::{EquilibriumPoint, SweepError, equilibrium_path};
+pub use sweep::{EquilibriumPoint, SweepError, equilibrium_path, parameter_values};
 pub use weighting::{
     DigitalWeighting, Weighting, WeightingError, WeightingParameters, db_ratio, phase_deg,
     third_octaves,

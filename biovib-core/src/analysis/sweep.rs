@@ -41,9 +41,38 @@ pub enum SweepError {
         #[source]
         source: ModalError,
     },
+    /// The values asked for are not a range.
+    #[error(
+        "a sweep needs finite, different first and last values and at least 2 points (from {from} to {to}, {points} points)"
+    )]
+    Range {
+        /// First value.
+        from: f64,
+        /// Last value.
+        to: f64,
+        /// Number of values.
+        points: usize,
+    },
     /// The model could not be evaluated.
     #[error(transparent)]
     Model(#[from] ModelError),
+}
+
+/// `points` evenly spaced values from `from` to `to` (either way round), the last exactly `to`.
+pub fn parameter_values(from: f64, to: f64, points: usize) -> Result<Vec<f64>, SweepError> {
+    if !(from.is_finite() && to.is_finite() && from != to && points >= 2) {
+        return Err(SweepError::Range { from, to, points });
+    }
+    let step = (to - from) / (points - 1) as f64;
+    Ok((0..points)
+        .map(|i| {
+            if i + 1 == points {
+                to
+            } else {
+                from + step * i as f64
+            }
+        })
+        .collect())
 }
 
 /// The equilibrium at one value of the swept parameter.
@@ -154,4 +183,24 @@ fn sweep(
         });
     }
     Ok(points)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_run_either_way_and_end_exactly() {
+        assert_eq!(parameter_values(0.0, 1.0, 3).unwrap(), vec![0.0, 0.5, 1.0]);
+        let down = parameter_values(0.3, -0.1, 5).unwrap();
+        assert_eq!(down.len(), 5);
+        assert_eq!(*down.last().unwrap(), -0.1);
+        assert!(down.windows(2).all(|w| w[1] < w[0]));
+        for (from, to, points) in [(1.0, 1.0, 3), (0.0, f64::NAN, 3), (0.0, 1.0, 1)] {
+            assert!(matches!(
+                parameter_values(from, to, points),
+                Err(SweepError::Range { .. })
+            ));
+        }
+    }
 }
