@@ -414,6 +414,17 @@ fn sweep_command() {
     }
     assert_eq!(v["units"]["posture"], "rad");
     assert_eq!(v["units"]["lcl_force"], "N");
+    // Flexed past the condyles' reach the contacts would pull: flagged, not hidden.
+    let deep = biovib()
+        .args([
+            "sweep", "knee-3d", "--param", "posture", "--from", "0", "--to", "3.1", "--points", "3",
+        ])
+        .output()
+        .unwrap();
+    assert!(deep.status.success());
+    let stderr = String::from_utf8_lossy(&deep.stderr);
+    assert!(stderr.contains("lambda_0 is negative"), "{stderr}");
+    assert!(!stderr.contains("posture = 0 "), "{stderr}");
     let bad = biovib()
         .args([
             "sweep", "knee-3d", "--param", "nope", "--from", "0", "--to", "1",
