@@ -45,6 +45,8 @@ pub mod model;
 
 #[cfg(feature = "codegen")]
 pub mod codegen;
+#[cfg(all(feature = "codegen", feature = "numerics"))]
+pub mod interpreted;
 
 pub use equations::EquationText;
 pub use scalar::{Energies, Scalar};

@@ -142,21 +142,26 @@ impl Context {
     /// The model named by `args` (an id of the catalog), with its preset and parameter file.
     pub fn open(&self, args: &ModelArgs) -> Result<Opened, CliError> {
         let info = self.find(&args.id)?;
-        let mut opened = self.open_info(info, args.preset.as_deref())?;
+        let mut opened = self.open_info(&info, args.preset.as_deref())?;
         if let Some(path) = &args.params {
             params::apply(opened.model.as_mut(), path)?;
         }
         Ok(opened)
     }
 
-    /// The catalog entry `id`.
-    pub fn find(&self, id: &str) -> Result<&ModelInfo, CliError> {
-        self.catalog.find(id).ok_or_else(|| {
-            usage(format!(
-                "unknown model '{id}' (models: {})",
-                self.catalog.ids().join(", ")
-            ))
-        })
+    /// The catalog entry `id`, or the model file `id` (a path ending in `.rs`), read and
+    /// derived now.
+    pub fn find(&self, id: &str) -> Result<ModelInfo, CliError> {
+        if let Some(info) = self.catalog.find(id) {
+            return Ok(info.clone());
+        }
+        if id.ends_with(".rs") {
+            return model_file(id);
+        }
+        Err(usage(format!(
+            "unknown model '{id}' (models: {}, or a model file NAME.rs)",
+            self.catalog.ids().join(", ")
+        )))
     }
 
     /// The model of `info` with `preset` (or its default).
@@ -183,6 +188,40 @@ impl Context {
             model,
         })
     }
+}
+
+/// The catalog entry of the model file at `path`: its module read, derived and lowered by the
+/// macro's engine, evaluated through the tapes. Its errors are the macro's, each as
+/// `FILE:LINE:COL: message` with the line and a caret (a usage error).
+fn model_file(path: &str) -> Result<ModelInfo, CliError> {
+    use crate::biovib_core::interpreted::ModelFile;
+    let file = ModelFile::read(std::path::Path::new(path)).map_err(|errors| {
+        usage(
+            errors
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join("\n"),
+        )
+    })?;
+    let (title, description) = crate::catalog::title_and_description(&file.doc);
+    let title = if title.is_empty() {
+        file.name.clone()
+    } else {
+        title
+    };
+    let presets = file.presets.iter().map(|(n, _)| n.clone()).collect();
+    Ok(ModelInfo::new(
+        path,
+        title,
+        format!("model file {path}"),
+        description,
+        presets,
+        std::sync::Arc::new(move |preset| {
+            file.build(preset)
+                .map(|m| Box::new(m) as Box<dyn crate::DynModel>)
+        }),
+    ))
 }
 
 /// Runs the command line on `args` (the program name first) with the seed's models.

@@ -29,11 +29,11 @@ pub struct ReportArgs {
 }
 
 impl ReportArgs {
-    fn chosen<'a>(&self, ctx: &'a Context) -> Result<Vec<&'a ModelInfo>, CliError> {
+    fn chosen(&self, ctx: &Context) -> Result<Vec<ModelInfo>, CliError> {
         let Some(ids) = &self.models else {
-            return Ok(ctx.catalog.iter().collect());
+            return Ok(ctx.catalog.iter().cloned().collect());
         };
-        let mut v: Vec<&ModelInfo> = Vec::new();
+        let mut v: Vec<ModelInfo> = Vec::new();
         for id in ids {
             let info = ctx.find(id).map_err(|e| usage(format!("--models: {e}")))?;
             if v.iter().any(|m| m.id == info.id) {
@@ -63,7 +63,7 @@ impl ReportArgs {
                 }
                 presets.push((p.clone(), o.model));
             }
-            opened.push((*info, presets));
+            opened.push((info, presets));
         }
         let tables: Value = serde_json::from_str(crate::models::SEED_TABLES_JSON)
             .map_err(|e| CliError::Failed(e.to_string()))?;
@@ -75,7 +75,7 @@ impl ReportArgs {
             let (preset, model) = presets.remove(0);
             // The comparison is drawn with both models' default parameters only.
             let compared = match (&info.comparison, params) {
-                (Some(c), None) => Some(ctx.open_info(ctx.find(&c.other)?, None)?.model),
+                (Some(c), None) => Some(ctx.open_info(&ctx.find(&c.other)?, None)?.model),
                 _ => None,
             };
             let report = ModelReport::new(

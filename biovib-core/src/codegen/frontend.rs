@@ -67,6 +67,35 @@ impl FieldGroup {
         v
     }
 
+    /// Each field's name, array length and documentation, the struct's unit appended to a
+    /// field's documentation that names none when `inherit` (coordinates, inputs, outputs).
+    pub fn documented(&self, inherit: bool) -> Vec<(String, Option<usize>, String)> {
+        let struct_doc = self
+            .item
+            .as_ref()
+            .filter(|_| inherit)
+            .map(|i| first_paragraph(&doc_text(&i.attrs)))
+            .unwrap_or_default();
+        let struct_unit = crate::units::unit_of(&struct_doc).to_string();
+        self.fields
+            .iter()
+            .map(|f| {
+                let name = f.ident.to_string();
+                let doc = if crate::units::unit_of(&f.doc).is_empty() && !struct_unit.is_empty() {
+                    let text = f.doc.trim().trim_end_matches('.');
+                    if text.is_empty() {
+                        format!("{name}, {struct_unit}.")
+                    } else {
+                        format!("{text}, {struct_unit}.")
+                    }
+                } else {
+                    f.doc.clone()
+                };
+                (name, f.len, doc)
+            })
+            .collect()
+    }
+
     /// The field called `name`.
     pub fn field(&self, name: &str) -> Option<&Field> {
         self.fields.iter().find(|f| f.ident == name)

@@ -80,30 +80,11 @@ pub fn helpers(name: &str, group: &FieldGroup) -> TokenStream {
 /// The `ParamField` list of a model struct. With `inherit`, a field whose documentation names
 /// no unit gets the struct's (`/// Vertical displacements, m.` on `Coords`).
 pub fn param_fields(krate: &Path, params: &FieldGroup, inherit: bool) -> Vec<TokenStream> {
-    use crate::codegen::frontend::{doc_text, first_paragraph};
-    let struct_doc = params
-        .item
-        .as_ref()
-        .filter(|_| inherit)
-        .map(|i| first_paragraph(&doc_text(&i.attrs)))
-        .unwrap_or_default();
-    let struct_unit = crate::units::unit_of(&struct_doc).to_string();
     params
-        .fields
-        .iter()
-        .map(|f| {
-            let name = f.ident.to_string();
-            let doc = if crate::units::unit_of(&f.doc).is_empty() && !struct_unit.is_empty() {
-                let text = f.doc.trim().trim_end_matches('.');
-                if text.is_empty() {
-                    format!("{name}, {struct_unit}.")
-                } else {
-                    format!("{text}, {struct_unit}.")
-                }
-            } else {
-                f.doc.clone()
-            };
-            let len = match f.len {
+        .documented(inherit)
+        .into_iter()
+        .map(|(name, len, doc)| {
+            let len = match len {
                 Some(n) => {
                     let n = usize_lit(n);
                     quote!(Some(#n))
