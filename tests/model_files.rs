@@ -250,3 +250,124 @@ fn model_file_errors_point_at_the_tokens() {
         "{err}"
     );
 }
+
+/// `biovib linearize`: the matrices of the model (also from a model file), and A, B of the
+/// first-order form recomputed here from M, C, K, B; CSV and MATLAB carry the same numbers.
+#[test]
+fn linearize_writes_the_matrices_and_the_state_space() {
+    let json = |args: &[&str]| {
+        let out = biovib().args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let matrix = |v: &serde_json::Value| -> DMatrix<f64> {
+        let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).unwrap();
+        let (r, c) = (rows.len(), rows.first().map_or(0, Vec::len));
+        DMatrix::from_fn(r, c, |i, j| rows[i][j])
+    };
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/models/src/body_4dof_iso.rs");
+    for model in ["body-4dof-iso", file] {
+        let v = json(&["linearize", model]);
+        let m = &v["matrices"];
+        let (mm, c, k, bu, bud) = (
+            matrix(&m["M"]),
+            matrix(&m["C"]),
+            matrix(&m["K"]),
+            matrix(&m["B_u"]),
+            matrix(&m["B_ud"]),
+        );
+        let (a, b) = (matrix(&m["A"]), matrix(&m["B"]));
+        let n = mm.nrows();
+        let minv = mm.clone().try_inverse().unwrap();
+        let mut want = DMatrix::zeros(2 * n, 2 * n);
+        want.view_mut((0, n), (n, n)).fill_with_identity();
+        want.view_mut((n, 0), (n, n)).copy_from(&(-&minv * &k));
+        want.view_mut((n, n), (n, n)).copy_from(&(-&minv * &c));
+        assert!((&a - &want).amax() <= 1e-12 * want.amax(), "{model}: A");
+        let bu_state = &minv * &bu;
+        let bud_state = &minv * &bud;
+        for i in 0..n {
+            assert!((b[(n + i, 0)] - bu_state[(i, 0)]).abs() <= 1e-12 * bu_state.amax());
+            assert!((b[(n + i, 1)] - bud_state[(i, 0)]).abs() <= 1e-12 * bud_state.amax());
+        }
+        assert_eq!(
+            v["state_space"]["inputs"],
+            serde_json::json!(["u", "u_dot", "u_ddot"])
+        );
+    }
+    let csv = biovib()
+        .args(["linearize", "body-4dof-iso", "--format", "csv"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(csv.stdout).unwrap();
+    // M, C, K 16 each, three B's 4 each, A 64, B 24, the header.
+    assert_eq!(text.lines().count(), 3 * 16 + 3 * 4 + 64 + 24 + 1);
+    assert!(text.contains("K,0,0,2200201300.0"), "{text}");
+    let script = biovib()
+        .args(["linearize", "body-4dof-iso", "--format", "matlab"])
+        .output()
+        .unwrap();
+    let script = String::from_utf8(script.stdout).unwrap();
+    assert!(
+        script.contains("\nM = [8.24, 0.0, 0.0, 0.0; 0.0, 8.05,"),
+        "{script}"
+    );
+    assert!(script.contains("sqrt(eig(K, M))"));
+    // A constrained model: Φ_q and Φ_u, and why there is no A, B.
+    let v = json(&["linearize", "knee-sagittal"]);
+    assert_eq!(matrix(&v["matrices"]["Phi_q"]).shape(), (2, 3));
+    assert!(
+        v["state_space"]["missing"]
+            .as_str()
+            .unwrap()
+            .contains("constraints")
+    );
+}
+
+/// A model file in the report: its images inside the report's directory under a plain name
+/// made from its path, nothing written beside the file.
+#[test]
+fn report_takes_a_model_file_and_writes_only_inside_its_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let models = dir.path().join("models");
+    std::fs::create_dir(&models).unwrap();
+    let file = models.join("iso.rs");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/models/src/body_4dof_iso.rs"),
+        &file,
+    )
+    .unwrap();
+    let out = dir.path().join("report");
+    let run = biovib()
+        .args([
+            "report",
+            "--models",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let beside: Vec<_> = std::fs::read_dir(&models).unwrap().collect();
+    assert_eq!(beside.len(), 1, "only the model file beside it");
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let images: Vec<&str> = html
+        .split("<img src=\"")
+        .skip(1)
+        .map(|s| s.split('"').next().unwrap())
+        .collect();
+    assert!(images.len() >= 4);
+    for img in images {
+        assert!(!img.contains('/'), "{img}");
+        assert!(out.join(img).is_file(), "{img}");
+    }
+}

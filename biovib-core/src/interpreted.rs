@@ -94,6 +94,46 @@ struct Definition {
 pub struct Interpreted {
     definition: Arc<Definition>,
     params: Vec<f64>,
+    /// The tapes with the parameters folded in (rebuilt when they change).
+    tapes: Arc<Tapes>,
+}
+
+/// A definition's tapes specialised to one parameter set.
+struct Tapes {
+    mass_and_forcing: Tape,
+    forcing: Tape,
+    input_forces: Tape,
+    linearization: Tape,
+    constraints: Tape,
+    constraint_forces: Tape,
+    outputs: Tape,
+    output_jacobians: Tape,
+    rest: Tape,
+}
+
+impl Tapes {
+    /// Every tape of `d` with the parameters `params` folded in: what depends on them alone
+    /// is computed once here instead of at every evaluation.
+    fn new(d: &Definition, params: &[f64]) -> Tapes {
+        let fixed = |s: crate::symbolic::Sym| matches!(d.kinds[s.index()], SymbolKind::Param(_));
+        let value = |s: crate::symbolic::Sym| match d.kinds[s.index()] {
+            SymbolKind::Param(i) => params[i],
+            _ => 0.0,
+        };
+        let l = &d.lowered;
+        let fold = |t: &Tape| t.specialized(&fixed, &value);
+        Tapes {
+            mass_and_forcing: fold(&l.mass_and_forcing),
+            forcing: fold(&l.forcing),
+            input_forces: fold(&l.input_forces),
+            linearization: fold(&l.linearization),
+            constraints: fold(&l.constraints),
+            constraint_forces: fold(&l.constraint_forces),
+            outputs: fold(&l.outputs),
+            output_jacobians: fold(&l.output_jacobians),
+            rest: fold(&l.rest),
+        }
+    }
 }
 
 /// A model file read: the model's name, documentation, presets and a builder.
@@ -177,6 +217,7 @@ impl ModelFile {
         Some(Interpreted {
             definition: self.definition.clone(),
             params: values.clone(),
+            tapes: Arc::new(Tapes::new(&self.definition, values)),
         })
     }
 
@@ -239,9 +280,23 @@ impl Definition {
 impl Interpreted {
     /// Runs `tape` at state `s` with accelerations `qdd` and multipliers `lambda`.
     fn run(&self, tape: &Tape, s: &DynState, qdd: &[f64], lambda: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; tape.outputs.len()];
+        self.run_into(tape, s, qdd, lambda, &mut out);
+        out
+    }
+
+    /// [`Interpreted::run`] into `out`, with the thread's scratch (no allocation once warm).
+    fn run_into(&self, tape: &Tape, s: &DynState, qdd: &[f64], lambda: &[f64], out: &mut [f64]) {
+        thread_local! {
+            static SCRATCH: std::cell::RefCell<(Vec<f64>, Vec<f64>)> =
+                const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+        }
         let d = &self.definition;
-        let value = |sym: crate::symbolic::Sym| -> f64 {
-            match d.kinds[sym.index()] {
+        SCRATCH.with(|cell| {
+            let (values, scratch) = &mut *cell.borrow_mut();
+            // Every symbol's value once, then plain loads.
+            values.clear();
+            values.extend(d.kinds.iter().map(|kind| match *kind {
                 SymbolKind::Param(i) => self.params[i],
                 SymbolKind::Coord { index, order: 0 } => s.q[index],
                 SymbolKind::Coord { index, order: 1 } => s.qd[index],
@@ -252,9 +307,10 @@ impl Interpreted {
                 SymbolKind::Time => s.t,
                 SymbolKind::Multiplier(k) => lambda.get(k).copied().unwrap_or(0.0),
                 SymbolKind::Free => f64::NAN,
-            }
-        };
-        tape.eval(&value)
+            }));
+            let values = &*values;
+            tape.eval_into(&|sym| values[sym.index()], scratch, out);
+        });
     }
 
     fn check(&self, s: &DynState) -> Result<(), ModelError> {
@@ -344,7 +400,7 @@ impl DynModel for Interpreted {
         self.check(s)?;
         let ny = self.definition.lowered.ny;
         out.check(ny)?;
-        let v = self.run(&self.definition.lowered.outputs, s, qdd, &[]);
+        let v = self.run(&self.tapes.outputs, s, qdd, &[]);
         out.y.copy_from_slice(&v[..ny]);
         out.yd.copy_from_slice(&v[ny..2 * ny]);
         out.ydd.copy_from_slice(&v[2 * ny..3 * ny]);
@@ -366,7 +422,7 @@ impl DynModel for Interpreted {
                 got: jac_q.nrows(),
             });
         }
-        let v = self.run(&l.output_jacobians, s, &[], &[]);
+        let v = self.run(&self.tapes.output_jacobians, s, &[], &[]);
         for i in 0..ny {
             for j in 0..n {
                 jac_q[(i, j)] = v[i * n + j];
@@ -389,6 +445,7 @@ impl DynModel for Interpreted {
             });
         }
         self.params.copy_from_slice(values);
+        self.tapes = Arc::new(Tapes::new(&self.definition, values));
         Ok(())
     }
     fn equations(&self) -> &EquationText {
@@ -400,7 +457,7 @@ impl DynModel for Interpreted {
     fn rest_guess(&self) -> Vec<f64> {
         let l = &self.definition.lowered;
         let s = DynState::zeros(l.n, l.nu);
-        self.run(&l.rest, &s, &[], &[])
+        self.run(&self.tapes.rest, &s, &[], &[])
     }
     fn constraint_count(&self) -> usize {
         self.definition.lowered.k
@@ -413,7 +470,7 @@ impl DynModel for Interpreted {
         let l = &self.definition.lowered;
         let (k, n, nu) = (l.k, l.n, l.nu);
         out.check(k, n, nu)?;
-        let v = self.run(&l.constraints, s, &[], &[]);
+        let v = self.run(&self.tapes.constraints, s, &[], &[]);
         let mut at = 0;
         let mut next = || {
             at += 1;
@@ -457,7 +514,7 @@ impl DynModel for Interpreted {
                 got: lambda.len(),
             });
         }
-        let v = self.run(&l.constraint_forces, s, &[], lambda);
+        let v = self.run(&self.tapes.constraint_forces, s, &[], lambda);
         let mut at = 0;
         for (block, rows, cols) in [
             (&mut out.force_q, n, n),
@@ -482,14 +539,44 @@ impl DynModel for Interpreted {
     ) -> Result<(), ModelError> {
         self.check(s)?;
         let l = &self.definition.lowered;
-        let v = self.run(&l.mass_and_forcing, s, &[], &[]);
-        *m = self.mass_of(&v);
-        copy_into(&v[l.upper_len()..], f.as_mut_slice(), "the forcing")
+        if f.len() != l.n {
+            return Err(ModelError::WrongLength {
+                what: "the forcing",
+                expected: l.n,
+                got: f.len(),
+            });
+        }
+        if m.shape() != (l.n, l.n) {
+            *m = DMatrix::zeros(l.n, l.n);
+        }
+        thread_local! {
+            static OUT: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+        }
+        OUT.with(|cell| {
+            let v = &mut *cell.borrow_mut();
+            v.resize(self.tapes.mass_and_forcing.outputs.len(), 0.0);
+            self.run_into(&self.tapes.mass_and_forcing, s, &[], &[], v);
+            for i in 0..l.n {
+                for j in 0..l.n {
+                    m[(i, j)] = v[l.upper_index(i, j)];
+                }
+            }
+            f.as_mut_slice().copy_from_slice(&v[l.upper_len()..]);
+        });
+        Ok(())
     }
     fn forcing(&self, s: &DynState, f: &mut [f64]) -> Result<(), ModelError> {
         self.check(s)?;
-        let v = self.run(&self.definition.lowered.forcing, s, &[], &[]);
-        copy_into(&v, f, "the forcing")
+        let tape = &self.tapes.forcing;
+        if f.len() != tape.outputs.len() {
+            return Err(ModelError::WrongLength {
+                what: "the forcing",
+                expected: tape.outputs.len(),
+                got: f.len(),
+            });
+        }
+        self.run_into(tape, s, &[], &[], f);
+        Ok(())
     }
     fn accelerations(&self, s: &DynState, qdd: &mut [f64]) -> Result<(), ModelError> {
         let l = &self.definition.lowered;
@@ -521,7 +608,7 @@ impl DynModel for Interpreted {
                 got: qdd.len(),
             });
         }
-        let v = self.run(&l.input_forces, s, qdd, &[]);
+        let v = self.run(&self.tapes.input_forces, s, qdd, &[]);
         copy_into(&v, out, "the input forces")?;
         if l.k > 0 {
             // The inputs feel the constraint forces too: −Φ_uᵀλ.
@@ -545,7 +632,7 @@ impl DynModel for Interpreted {
                 got: qdd.len(),
             });
         }
-        let v = self.run(&l.linearization, s, qdd, &[]);
+        let v = self.run(&self.tapes.linearization, s, qdd, &[]);
         let mut offset = l.upper_len();
         let mut blocks = Vec::with_capacity(LINEARIZATION_BLOCKS.len());
         for (_, rows, cols) in LINEARIZATION_BLOCKS {

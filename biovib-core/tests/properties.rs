@@ -287,6 +287,16 @@ proptest! {
         // rounded in another order than in `Arena::eval`: equal up to cancellation error.
         prop_assert!(close(t[0], simplified, 1e-10), "tape {e:?}: {} vs {simplified}", t[0]);
         prop_assert!(close(t[1], ex, 1e-10), "tape of expanded {e:?}: {} vs {ex}", t[1]);
+        // Folding the first variable in (as a parameter) changes no bit of the outputs and
+        // adds no work.
+        let fixed = |sym: biovib_core::symbolic::Sym| sym.index() == 0;
+        let folded = tape.specialized(&fixed, &|sym| p[sym.index()]);
+        let f = folded.eval(&|sym| if sym.index() == 0 { f64::NAN } else { p[sym.index()] });
+        prop_assert!(
+            t.iter().zip(&f).all(|(a, b)| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())),
+            "folded {e:?}: {f:?} vs {t:?}"
+        );
+        prop_assert!(folded.counts().total <= tape.counts().total);
     }
 
     #[test]

@@ -295,6 +295,16 @@ impl AtomicDir {
 
     /// Writes one file of the report.
     pub fn write(&mut self, name: &str, bytes: &[u8]) -> Result<(), CliError> {
+        // Only plain names inside the directory: nothing is ever written beside it.
+        let plain = std::path::Path::new(name)
+            .file_name()
+            .is_some_and(|f| f == std::ffi::OsStr::new(name));
+        if !plain || name.starts_with('.') {
+            return Err(CliError::Failed(format!(
+                "internal error: '{name}' is not a file name inside {}",
+                self.target.display()
+            )));
+        }
         let dir = self.temp.as_ref().expect("not committed").path();
         fs::write(dir.join(name), bytes).map_err(|e| {
             CliError::Failed(format!(

@@ -20,6 +20,7 @@ mod equations;
 mod eval;
 mod exposure;
 mod frf;
+mod linearize;
 mod list;
 mod modes;
 mod params;
@@ -105,6 +106,9 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Natural frequencies, mode shapes and damping about the static equilibrium.
     Modes(modes::ModesArgs),
+    /// M, C, K, the input matrices and the state space A, B about the equilibrium (or a
+    /// state), as JSON, CSV or a MATLAB script.
+    Linearize(linearize::LinearizeArgs),
     /// Print a model's parameters as a complete, commented TOML file to edit.
     Params(params::ParamsArgs),
     /// Frequency response about the static equilibrium to one harmonic input.
@@ -271,6 +275,7 @@ pub fn run(
         Command::Params(a) => a.run(ctx, out),
         Command::Equations(a) => a.run(ctx, out),
         Command::Modes(a) => a.run(ctx, out),
+        Command::Linearize(a) => a.run(ctx, out),
         Command::Frf(a) => a.run(ctx, out),
         Command::Simulate(a) => a.run(ctx, out),
         Command::Eval(a) => a.run(ctx, out),

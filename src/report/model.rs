@@ -134,6 +134,23 @@ pub struct ModelReport {
     pub parameters_from: Option<String>,
 }
 
+/// `id` as a plain file name: a catalog id (kebab-case) as it is, a model file's path with
+/// every character other than letters, digits, `-` and `_` made a `-` (`models/arm.rs` →
+/// `models-arm-rs`).
+pub fn file_slug(id: &str) -> String {
+    let slug: String = id
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    slug.trim_start_matches('-').to_string()
+}
+
 /// As MATLAB's `num2str` prints these values: 4 decimals, trailing zeros trimmed.
 pub fn as_printed(x: f64) -> String {
     let s = format!("{x:.4}");
@@ -305,6 +322,13 @@ impl ModelReport {
             }
             None => None,
         };
+        // Image names from the id as a plain file name (a model file's id is its path).
+        let slug = file_slug(id);
+        for f in &mut figures {
+            if let Some(rest) = f.file.strip_prefix(id) {
+                f.file = format!("{slug}{rest}");
+            }
+        }
         Ok(ModelReport {
             id: id.to_string(),
             title: info.title.clone(),

@@ -52,7 +52,7 @@ pub use simulate::{
     OutputTimes, Quantity, RTOL_RANGE, Sample, SimulationError, Spectrum, Statistics, Summary,
     Trajectory, choose_method, force_unit, simulate, simulate_dyn, simulate_into,
 };
-pub use state_space::massless_rows;
+pub use state_space::{StateSpace, StateSpaceError, massless_rows, state_space};
 pub use sweep::{EquilibriumPoint, SweepError, equilibrium_path, parameter_values};
 pub use weighting::{
     DigitalWeighting, Weighting, WeightingError, WeightingParameters, db_ratio, phase_deg,

@@ -35,6 +35,52 @@ pub(crate) struct FirstOrderForm {
     pub g: DMatrix<f64>,
 }
 
+/// The first-order form `ẋ = A x + B w` of an unconstrained linearisation, with the inputs
+/// `w = [u; u̇; ü]` (a prescribed motion enters through its derivatives too) and the state
+/// `x = [q; q̇_r]` (the velocities of the massive coordinates; a massless coordinate's velocity
+/// follows from x and w).
+#[derive(Clone, PartialEq, Debug)]
+pub struct StateSpace {
+    /// State matrix A.
+    pub a: DMatrix<f64>,
+    /// Input matrix B, columns for u, then u̇, then ü.
+    pub b: DMatrix<f64>,
+    /// The coordinates whose velocities are states, ascending.
+    pub massive: Vec<usize>,
+}
+
+/// Why a linearisation has no first-order form.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, thiserror::Error)]
+pub enum StateSpaceError {
+    /// M (of the massive coordinates) is not positive definite.
+    #[error("the mass matrix is not positive definite")]
+    MassNotPositiveDefinite,
+    /// Some massless coordinate has no damper to fix its velocity.
+    #[error("a massless coordinate has no damper to determine its velocity")]
+    MasslessUndamped,
+    /// The model has constraints: its state space lives on their tangent space.
+    #[error(
+        "the model has constraints: its first-order form lives on their tangent space (not written)"
+    )]
+    Constrained,
+}
+
+/// The first-order form of `lin` (see [`StateSpace`]).
+pub fn state_space(lin: &LinearSystem) -> Result<StateSpace, StateSpaceError> {
+    if lin.constraint_count() > 0 {
+        return Err(StateSpaceError::Constrained);
+    }
+    let form = first_order_form(lin, &input_columns(lin)).map_err(|e| match e {
+        FormError::MassNotPositiveDefinite => StateSpaceError::MassNotPositiveDefinite,
+        FormError::MasslessUndamped => StateSpaceError::MasslessUndamped,
+    })?;
+    Ok(StateSpace {
+        a: form.a,
+        b: form.g,
+        massive: form.massive,
+    })
+}
+
 /// The coordinates whose rows of M are exactly zero (massless by the model's derivation).
 pub fn massless_rows(m: &DMatrix<f64>) -> Vec<usize> {
     (0..m.nrows())
@@ -100,7 +146,6 @@ pub(crate) fn first_order_form(
 }
 
 /// The input columns `[B_u B_u̇ B_ü]` of a linearisation.
-#[cfg_attr(not(feature = "ode"), allow(dead_code))]
 pub(crate) fn input_columns(lin: &LinearSystem) -> DMatrix<f64> {
     let (n, nu) = (lin.m.nrows(), lin.b_u.ncols());
     let mut b = DMatrix::zeros(n, 3 * nu);

@@ -81,6 +81,31 @@ impl Op {
     }
 }
 
+impl Op {
+    /// The same instruction with each operand slot mapped by `f`.
+    pub fn map_slots(self, f: impl Fn(Slot) -> Slot) -> Op {
+        match self {
+            Op::Const(_) | Op::Load(_) => self,
+            Op::Add(a, b) => Op::Add(f(a), f(b)),
+            Op::Sub(a, b) => Op::Sub(f(a), f(b)),
+            Op::Mul(a, b) => Op::Mul(f(a), f(b)),
+            Op::Div(a, b) => Op::Div(f(a), f(b)),
+            Op::Neg(a) => Op::Neg(f(a)),
+            Op::Powi(a, n) => Op::Powi(f(a), n),
+            Op::Powf(a, b) => Op::Powf(f(a), f(b)),
+            Op::Sqrt(a) => Op::Sqrt(f(a)),
+            Op::Fun(g, a) => Op::Fun(g, f(a)),
+            Op::Max(a, b) => Op::Max(f(a), f(b)),
+            Op::Min(a, b) => Op::Min(f(a), f(b)),
+            Op::Cmp(c, a, b) => Op::Cmp(c, f(a), f(b)),
+            Op::And(a, b) => Op::And(f(a), f(b)),
+            Op::Or(a, b) => Op::Or(f(a), f(b)),
+            Op::Not(a) => Op::Not(f(a)),
+            Op::Select(c, a, b) => Op::Select(f(c), f(a), f(b)),
+        }
+    }
+}
+
 /// Straight-line program computing a set of outputs.
 #[derive(Clone, PartialEq, Debug, Default)]
 pub struct Tape {
@@ -270,6 +295,72 @@ impl Tape {
         for (o, &s) in out.iter_mut().zip(&self.outputs) {
             *o = scratch[s];
         }
+    }
+
+    /// The tape with the symbols `fixed` holds folded in at the values `value` gives them
+    /// (a model's parameters, for an interpreter): every instruction that depends on fixed
+    /// symbols only becomes a constant, a select on a fixed condition its chosen operand, and
+    /// what only those needed disappears. The result computes the same outputs, to the bit,
+    /// for any values of the other symbols.
+    pub fn specialized(&self, fixed: &dyn Fn(Sym) -> bool, value: &dyn Fn(Sym) -> f64) -> Tape {
+        let mut vals = Vec::new();
+        self.eval_into(value, &mut vals, &mut vec![0.0; self.outputs.len()]);
+        let mut is_fixed = vec![false; self.ops.len()];
+        for (i, op) in self.ops.iter().enumerate() {
+            is_fixed[i] = match *op {
+                Op::Const(_) => true,
+                Op::Load(s) => fixed(s),
+                _ => op.operands().iter().all(|&a| is_fixed[a]),
+            };
+        }
+        let mut ops: Vec<Op> = Vec::new();
+        // New slot of each old varying slot; constants emitted once per value, on demand.
+        let mut slot: Vec<Option<Slot>> = vec![None; self.ops.len()];
+        let mut consts: HashMap<u64, Slot> = HashMap::default();
+        let mut constant = |ops: &mut Vec<Op>, v: f64| -> Slot {
+            *consts.entry(v.to_bits()).or_insert_with(|| {
+                ops.push(Op::Const(v));
+                ops.len() - 1
+            })
+        };
+        for (i, op) in self.ops.iter().enumerate() {
+            if is_fixed[i] {
+                continue;
+            }
+            let mut operand = |a: Slot, ops: &mut Vec<Op>| match slot[a] {
+                Some(s) => s,
+                None => constant(ops, vals[a]),
+            };
+            if let Op::Select(c, a, b) = *op
+                && is_fixed[c]
+            {
+                let chosen = if vals[c] != 0.0 { a } else { b };
+                slot[i] = Some(operand(chosen, &mut ops));
+                continue;
+            }
+            let mut mapped = Vec::with_capacity(3);
+            for a in op.operands() {
+                mapped.push((a, operand(a, &mut ops)));
+            }
+            let new = op.map_slots(|a| {
+                mapped
+                    .iter()
+                    .find(|(old, _)| *old == a)
+                    .map(|(_, n)| *n)
+                    .expect("every operand mapped")
+            });
+            ops.push(new);
+            slot[i] = Some(ops.len() - 1);
+        }
+        let outputs = self
+            .outputs
+            .iter()
+            .map(|&o| match slot[o] {
+                Some(s) => s,
+                None => constant(&mut ops, vals[o]),
+            })
+            .collect();
+        Tape { ops, outputs }
     }
 
     /// The magnitude each output is computed from: every sum replaced by the sum of its
