@@ -174,7 +174,7 @@ impl Context {
             Some(p) => p.to_string(),
             None => {
                 return Err(usage(format!(
-                    "model '{}' has no presets; give its parameters with --params",
+                    "model '{}' has no presets: add a `#[preset] fn NAME() -> Params` to it",
                     info.id
                 )));
             }
