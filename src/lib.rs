@@ -21,3 +21,4 @@ pub use models;
 pub mod cli;
 pub mod plot;
 pub mod report;
+pub mod testing;

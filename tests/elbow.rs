@@ -90,3 +90,47 @@ fn a_singular_mass_matrix_is_a_typed_error() {
         "{e}"
     );
 }
+
+/// The same comparison through `biovib::testing`, as a model's author would write it; and a
+/// wrong hand derivation is caught, naming the entry.
+#[test]
+fn the_testing_helpers_compare_with_the_hand_derivation() {
+    use biovib::testing::{HandDerivation, Sampling, compare_with_hand};
+    use nalgebra::{DMatrix, DVector};
+    let model = biovib_core::Erased::new(Model::new(elbow_2dof::reference()));
+    let hand_of = |p: &[f64]| elbow_hand::P::from_array(&p.try_into().unwrap());
+    let at = |s: &biovib_core::DynState| ([s.q[0], s.q[1]], [s.qd[0], s.qd[1]], s.u[0], s.ud[0]);
+    let hand = HandDerivation::new()
+        .mass(move |p, s| {
+            let (q, qd, u, ud) = at(s);
+            let (m, _) = elbow_hand::mass_and_forcing(&hand_of(p), q, qd, u, ud);
+            DMatrix::from_fn(2, 2, |i, j| m[i][j])
+        })
+        .forcing(move |p, s| {
+            let (q, qd, u, ud) = at(s);
+            let (_, f) = elbow_hand::mass_and_forcing(&hand_of(p), q, qd, u, ud);
+            DVector::from_column_slice(&f)
+        });
+    let sampling = Sampling {
+        cases: 500,
+        ..Sampling::default()
+    };
+    let agreement = compare_with_hand(&model, &hand, &sampling).unwrap();
+    assert_eq!(agreement.cases, 500);
+    agreement.assert_within(1e-12);
+    // A sign slip in M[0][1] is found there.
+    let wrong = HandDerivation::new().mass(move |p, s| {
+        let (q, qd, u, ud) = at(s);
+        let (m, _) = elbow_hand::mass_and_forcing(&hand_of(p), q, qd, u, ud);
+        DMatrix::from_fn(
+            2,
+            2,
+            |i, j| if (i, j) == (0, 1) { -m[i][j] } else { m[i][j] },
+        )
+    });
+    let found = compare_with_hand(&model, &wrong, &sampling).unwrap();
+    assert!(std::panic::catch_unwind(|| found.assert_within(1e-12)).is_err());
+    let worst = found.worst.unwrap();
+    assert_eq!((worst.quantity, worst.entry), ("M", (0, 1)));
+    assert!(worst.relative > 0.1);
+}
