@@ -3,9 +3,9 @@
 
 mod common;
 
+use biovib::testing::oracle::{relative_error, relative_error_at_scale};
 use biovib_core::{Lagrangian, State};
 use common::elbow_hand;
-use common::oracle::{relative_error, relative_error_at_scale};
 use models::elbow_2dof::{self, Model, Params};
 use nalgebra::SVector;
 use proptest::prelude::*;

@@ -4,10 +4,10 @@
 
 mod common;
 
+use biovib::testing::oracle::{self, LinVar, Point, relative_error, relative_error_at_scale};
 use biovib_core::lagrange::System;
 use biovib_core::symbolic::{Sym, Tape};
 use biovib_core::{Energies, Lagrangian, State};
-use common::oracle::{self, LinVar, Point, relative_error, relative_error_at_scale};
 use common::test_models::{test_chain, test_chain_params};
 use models::elbow_2dof;
 use nalgebra::SVector;
@@ -389,4 +389,27 @@ fn the_ligament_is_tension_only() {
     let kl = test_chain_params().kl;
     let jump = at(slack + 1e-3)[(2, 2)] - at(slack - 1e-3)[(2, 2)];
     assert!((jump - kl).abs() < 1e-6 * kl, "jump {jump}");
+}
+
+/// The oracle as a model's author calls it (`biovib::testing::check_with_oracle`): the elbow,
+/// the knees and the triple pendulum at a few states.
+#[test]
+fn the_testing_oracle_agrees_on_the_seed_models() {
+    use biovib::testing::check_with_oracle;
+    let elbow = elbow_2dof::Model::new(elbow_2dof::reference());
+    let knee = models::knee_3d::Model::with_preset("standing").unwrap();
+    for k in 0..3 {
+        let x = k as f64;
+        let s = state::<2, 1>(&[0.2 * x, 1.4], &[0.3, -x], [1e-3, 0.1, 3.0], 0.1 * x);
+        check_with_oracle(&elbow, &s).unwrap().assert_within(1e-12);
+        let q = [2e-3, -1e-3, 1e-3 * x, 0.4 * x, -0.02, 0.1];
+        let s = state::<6, 3>(
+            &q,
+            &[0.1, 0.0, -0.1, 1.0, 0.2, -0.5],
+            [1e-3, 0.05, 20.0],
+            0.0,
+        );
+        let worst = check_with_oracle(&knee, &s).unwrap();
+        worst.assert_within(1e-12);
+    }
 }

@@ -3,8 +3,8 @@
 
 mod common;
 
+use biovib::testing::oracle::relative_error;
 use biovib_core::{Lagrangian, State};
-use common::oracle::relative_error;
 use models::hand_arm_3dof_pendulum as arm;
 use nalgebra::SVector;
 use proptest::prelude::*;

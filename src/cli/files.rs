@@ -38,7 +38,10 @@ fn install_signal_handler() {
         };
         std::thread::spawn(move || {
             if let Some(signal) = signals.forever().next() {
-                let paths = PENDING.lock().map(|p| p.clone()).unwrap_or_default();
+                let paths = PENDING
+                    .lock()
+                    .map(|p| p.clone())
+                    .unwrap_or_else(|e| e.into_inner().clone());
                 for p in paths {
                     remove_any(&p);
                 }
@@ -61,11 +64,18 @@ fn remove_any(p: &Path) {
     }
 }
 
-fn register(p: &Path) {
+/// Creates a temporary with `make` and registers its path for removal on a signal, with the
+/// registry locked throughout: a signal arriving between the creation and the registration
+/// waits for the registration (the handler takes the same lock), so nothing escapes it.
+fn create_registered<T>(
+    make: impl FnOnce() -> io::Result<T>,
+    path_of: impl Fn(&T) -> &Path,
+) -> io::Result<T> {
     install_signal_handler();
-    if let Ok(mut v) = PENDING.lock() {
-        v.push(p.to_path_buf());
-    }
+    let mut pending = PENDING.lock().unwrap_or_else(|e| e.into_inner());
+    let made = make()?;
+    pending.push(path_of(&made).to_path_buf());
+    Ok(made)
 }
 
 fn unregister(p: &Path) {
@@ -168,15 +178,19 @@ impl AtomicFile {
         }
         sweep_stale(&dir, &name);
         let existing = fs::metadata(&target).ok().map(|m| m.permissions());
-        let temp = tempfile::Builder::new()
-            .prefix(&temp_prefix(&name))
-            .suffix(".tmp")
-            .permissions(Permissions::from_mode(0o666))
-            .tempfile_in(&dir)
-            .map_err(|e| usage(format!("cannot write into {}: {e}", dir.display())))?;
+        let temp = create_registered(
+            || {
+                tempfile::Builder::new()
+                    .prefix(&temp_prefix(&name))
+                    .suffix(".tmp")
+                    .permissions(Permissions::from_mode(0o666))
+                    .tempfile_in(&dir)
+            },
+            |t| t.path(),
+        )
+        .map_err(|e| usage(format!("cannot write into {}: {e}", dir.display())))?;
         // Held until the process ends: a concurrent sweep leaves this file alone.
         let _ = temp.as_file().try_lock();
-        register(temp.path());
         if let Some(perm) = existing {
             // The replacement keeps the target's permissions (its mode bits, not the umask's).
             let _ = temp.as_file().set_permissions(perm);
@@ -274,17 +288,21 @@ impl AtomicDir {
             CliError::Failed(format!("{flag}: cannot create {}: {e}", dir.display()))
         })?;
         sweep_stale(&dir, &name);
-        let temp = tempfile::Builder::new()
-            .prefix(&temp_prefix(&name))
-            .tempdir_in(&dir)
-            .map_err(|e| {
-                CliError::Failed(format!("{flag}: cannot write into {}: {e}", dir.display()))
-            })?;
+        let temp = create_registered(
+            || {
+                tempfile::Builder::new()
+                    .prefix(&temp_prefix(&name))
+                    .tempdir_in(&dir)
+            },
+            |t| t.path(),
+        )
+        .map_err(|e| {
+            CliError::Failed(format!("{flag}: cannot write into {}: {e}", dir.display()))
+        })?;
         let lock = File::create(temp.path().join(LOCK_NAME)).map_err(|e| {
             CliError::Failed(format!("{flag}: cannot write into {}: {e}", dir.display()))
         })?;
         let _ = lock.try_lock();
-        register(temp.path());
         Ok(AtomicDir {
             target,
             temp: Some(temp),

@@ -23,6 +23,7 @@ mod frf;
 mod linearize;
 mod list;
 mod modes;
+mod new;
 mod params;
 mod progress;
 mod report;
@@ -111,6 +112,9 @@ enum Command {
     Linearize(linearize::LinearizeArgs),
     /// Print a model's parameters as a complete, commented TOML file to edit.
     Params(params::ParamsArgs),
+    /// Create a model crate to start from: a model with presets, a test against its hand
+    /// derivation, a benchmark and a main.rs with every command.
+    New(new::NewArgs),
     /// Frequency response about the static equilibrium to one harmonic input.
     Frf(frf::FrfArgs),
     /// Time history under prescribed inputs, from the static equilibrium by default.
@@ -275,6 +279,7 @@ pub fn run(
         Command::Params(a) => a.run(ctx, out),
         Command::Equations(a) => a.run(ctx, out),
         Command::Modes(a) => a.run(ctx, out),
+        Command::New(a) => a.run(ctx, out),
         Command::Linearize(a) => a.run(ctx, out),
         Command::Frf(a) => a.run(ctx, out),
         Command::Simulate(a) => a.run(ctx, out),

@@ -5,5 +5,4 @@ pub mod chain8;
 pub mod chain8_cartesian;
 pub mod constrained;
 pub mod elbow_hand;
-pub mod oracle;
 pub mod test_models;

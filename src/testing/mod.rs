@@ -1,5 +1,7 @@
 //! Test helpers for a model's author: compare the generated equations with a hand derivation
-//! at random states and parameter sets, and say where they differ most.
+//! at random states and parameter sets, and say where they differ most ([`compare_with_hand`]);
+//! check them against automatic differentiation of the energies ([`check_with_oracle`],
+//! [`oracle`]).
 //!
 //! ```
 //! use biovib::testing::{HandDerivation, Sampling, compare_with_hand};
@@ -20,6 +22,8 @@
 //! let agreement = compare_with_hand(model.as_ref(), &hand, &Sampling::default()).unwrap();
 //! agreement.assert_within(1e-14);
 //! ```
+
+pub mod oracle;
 
 use nalgebra::{DMatrix, DVector};
 
@@ -274,4 +278,127 @@ pub fn compare_with_hand(
         cases: sampling.cases,
         worst,
     })
+}
+
+/// How far the generated equations are from the oracle's at a state: the worst entry.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OracleCheck {
+    /// `"M"`, `"f"`, `"F_u"`, `"K"`, `"C"`, `"B_u"`, `"B_ud"` or `"B_udd"`.
+    pub quantity: &'static str,
+    /// Row and column (column 0 for a vector).
+    pub entry: (usize, usize),
+    /// The generated value.
+    pub generated: f64,
+    /// The oracle's value.
+    pub oracle: f64,
+    /// Their difference relative to the quantity's scale (see [`check_with_oracle`]).
+    pub relative: f64,
+}
+
+impl OracleCheck {
+    /// Panics, naming the entry, when the relative difference exceeds `tolerance`.
+    pub fn assert_within(&self, tolerance: f64) {
+        if self.relative > tolerance || self.relative.is_nan() {
+            panic!(
+                "{}[{}, {}]: generated {} vs oracle {} (relative {:.2e} > {tolerance:e})",
+                self.quantity,
+                self.entry.0,
+                self.entry.1,
+                self.generated,
+                self.oracle,
+                self.relative
+            );
+        }
+    }
+}
+
+/// `model`'s generated M, f, input forces and linearisation (K, C, B_u, B_u̇, B_ü) at `s`
+/// against the equations assembled from exact derivatives of its energies (hyper-dual
+/// numbers on the generic twin the macro emits, independent of the symbolic engine; see
+/// [`oracle`]). M is compared relative to its largest entry; f and F_u relative to the larger
+/// of their own and of M q̈ (their terms' size); K, C and the B's relative to the largest entry
+/// of M, C and K.
+pub fn check_with_oracle<M, const N: usize, const NU: usize>(
+    model: &M,
+    s: &crate::State<N, NU>,
+) -> Result<OracleCheck, ModelError>
+where
+    M: crate::Lagrangian<N, NU> + crate::biovib_core::Energies<N, NU>,
+{
+    use oracle::{LinVar, Point};
+    let (m, f) = model.mass_and_forcing(s);
+    let qdd = model.accelerations(s)?;
+    let fu = model.input_forces(s, &qdd);
+    let lin = model.linearize(s, &qdd);
+    let z = Point::<f64, N, NU> {
+        q: s.q.into(),
+        v: s.qd.into(),
+        a: qdd.into(),
+        u: s.u.into(),
+        du: s.ud.into(),
+        ddu: s.udd.into(),
+        t: s.t,
+    };
+    let o = oracle::equations(model, &z);
+    let mut worst = OracleCheck {
+        quantity: "M",
+        entry: (0, 0),
+        generated: 0.0,
+        oracle: 0.0,
+        relative: 0.0,
+    };
+    let mut consider = |quantity, entry, generated: f64, want: f64, scale: f64| {
+        let relative = (generated - want).abs() / scale.max(f64::MIN_POSITIVE);
+        let relative = if relative.is_nan() {
+            f64::INFINITY
+        } else {
+            relative
+        };
+        if relative > worst.relative {
+            worst = OracleCheck {
+                quantity,
+                entry,
+                generated,
+                oracle: want,
+                relative,
+            };
+        }
+    };
+    let m_scale = m.amax();
+    let inertial = m_scale * qdd.amax();
+    for i in 0..N {
+        for j in 0..N {
+            consider("M", (i, j), m[(i, j)], o.mass[i][j], m_scale);
+        }
+    }
+    let f_scale = o.forcing.iter().fold(inertial, |a, v| a.max(v.abs()));
+    for i in 0..N {
+        consider("f", (i, 0), f[i], o.forcing[i], f_scale);
+    }
+    let fu_scale = o.input_forces.iter().fold(inertial, |a, v| a.max(v.abs()));
+    for k in 0..NU {
+        consider("F_u", (k, 0), fu[k], o.input_forces[k], fu_scale);
+    }
+    let dyn_scale = lin.m.amax().max(lin.c.amax()).max(lin.k.amax());
+    for j in 0..N {
+        let kj = oracle::residual_derivative(model, &z, LinVar::Q(j));
+        let cj = oracle::residual_derivative(model, &z, LinVar::V(j));
+        for i in 0..N {
+            consider("K", (i, j), lin.k[(i, j)], kj[i], dyn_scale);
+            consider("C", (i, j), lin.c[(i, j)], cj[i], dyn_scale);
+        }
+    }
+    for k in 0..NU {
+        for (name, b, x) in [
+            ("B_u", &lin.b_u, LinVar::U(k)),
+            ("B_ud", &lin.b_ud, LinVar::Du(k)),
+            ("B_udd", &lin.b_udd, LinVar::Ddu(k)),
+        ] {
+            let col = oracle::residual_derivative(model, &z, x);
+            for i in 0..N {
+                consider(name, (i, k), b[(i, k)], -col[i], dyn_scale);
+            }
+        }
+    }
+    Ok(worst)
 }

@@ -9,37 +9,54 @@
 //! - F_k = d/dt(∂T/∂u̇_k) − ∂T/∂u_k + ∂V/∂u_k + ∂D/∂u̇_k
 //! - K, C, B: derivatives of r = M q̈ − f, by evaluating all of the above on dual numbers.
 
-#![allow(dead_code, clippy::needless_range_loop)]
+// Index loops mirror the formulas' sums.
+#![allow(clippy::needless_range_loop)]
 
-use biovib_core::{Energies, Scalar};
+use crate::biovib_core::{Energies, Scalar};
 use num_dual::{Dual64, DualNum, HyperDual};
 
 /// A point of evaluation over the number type D.
 #[derive(Clone, Copy, Debug)]
 pub struct Point<D, const N: usize, const NU: usize> {
+    /// Coordinates q.
     pub q: [D; N],
+    /// Velocities q̇.
     pub v: [D; N],
+    /// Accelerations q̈ (for the input forces and the residual).
     pub a: [D; N],
+    /// Inputs u.
     pub u: [D; NU],
+    /// Input rates u̇.
     pub du: [D; NU],
+    /// Input accelerations ü.
     pub ddu: [D; NU],
+    /// Time.
     pub t: D,
 }
 
 /// A variable of z.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum Var {
+    /// A coordinate.
     Q(usize),
+    /// A velocity.
     V(usize),
+    /// An input.
     U(usize),
+    /// An input rate.
     Du(usize),
+    /// Time.
     T,
 }
 
-#[derive(Clone, Copy)]
+/// Which energy.
+#[derive(Clone, Copy, Debug)]
 pub enum Which {
+    /// T.
     Kinetic,
+    /// V.
     Potential,
+    /// D.
     Dissipation,
 }
 
@@ -96,12 +113,17 @@ where
 
 /// Equations of motion assembled by the oracle.
 pub struct Equations<D, const N: usize, const NU: usize> {
+    /// M.
     pub mass: [[D; N]; N],
+    /// f.
     pub forcing: [D; N],
+    /// The input forces F_u (at the point's accelerations).
     pub input_forces: [D; NU],
+    /// r = M q̈ − f.
     pub residual: [D; N],
 }
 
+/// M, f, F_u and the residual at `z`, from exact derivatives of `m`'s energies.
 pub fn equations<M, D, const N: usize, const NU: usize>(
     m: &M,
     z: &Point<D, N, NU>,
@@ -157,11 +179,17 @@ where
 /// A variable of the linearisation: the coordinates of z plus ü.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum LinVar {
+    /// An acceleration.
     A(usize),
+    /// A coordinate.
     Q(usize),
+    /// A velocity.
     V(usize),
+    /// An input.
     U(usize),
+    /// An input rate.
     Du(usize),
+    /// An input acceleration.
     Ddu(usize),
 }
 
