@@ -53,11 +53,17 @@ fn the_new_crate_builds_and_its_tests_pass() {
         "{}",
         String::from_utf8_lossy(&bench.stderr)
     );
-    // Its main.rs gives the model every command.
-    let run = cargo(
-        &krate,
-        &["run", "--", "modes", "my-model", "--format", "json"],
-    );
+    // Its main.rs gives the model every command (the binary `cargo test` built for the
+    // crate's integration tests).
+    let target = Path::new(env!("CARGO_BIN_EXE_biovib"))
+        .ancestors()
+        .nth(2)
+        .expect("the binary lies in <target>/<profile>/")
+        .to_path_buf();
+    let run = Command::new(target.join("debug").join("my_model"))
+        .args(["modes", "my-model", "--format", "json"])
+        .output()
+        .unwrap();
     assert!(
         run.status.success(),
         "{}",
