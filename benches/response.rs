@@ -6,7 +6,8 @@
 use std::hint::black_box;
 
 use biovib_core::analysis::{
-    Method, Options, Response, Signal, Sine, frequency_response, simulate, sweep,
+    Method, Options, Response, Signal, Sine, frequency_response, frequency_response_direct,
+    simulate, sweep,
 };
 use biovib_core::{DynModel, DynState, Erased};
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -27,9 +28,22 @@ fn bench(c: &mut Criterion) {
         .unwrap();
     let freqs = sweep(1.0, 1000.0, 1000, true).unwrap();
     let mut g = c.benchmark_group("response");
-    g.bench_function("hand-arm-8dof FRF, 1000 frequencies", |b| {
+    // The modal superposition (the default for an undamped or proportionally damped model)
+    // beside the direct solve at every frequency.
+    g.bench_function("hand-arm-8dof FRF, 1000 frequencies (modal)", |b| {
         b.iter(|| {
             frequency_response(
+                black_box(&lin),
+                0,
+                &Response::Transmissibility(5),
+                black_box(&freqs),
+            )
+            .unwrap()
+        })
+    });
+    g.bench_function("hand-arm-8dof FRF, 1000 frequencies (direct)", |b| {
+        b.iter(|| {
+            frequency_response_direct(
                 black_box(&lin),
                 0,
                 &Response::Transmissibility(5),

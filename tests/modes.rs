@@ -209,3 +209,70 @@ fn frequency_responses_peak_at_the_modes() {
         );
     }
 }
+
+/// The modal superposition (C zero or proportional) against the direct solve of the dynamic
+/// stiffness, for every response of every unconstrained seed model, over a wide sweep and at
+/// 0.01 % on either side of each resonance: ≤ 1e-10 relative at every frequency. (Closer to an
+/// undamped resonance neither method is that accurate: the response's condition grows as
+/// 1 / distance, and with the 8-DOF model's stiffness spread, 10⁹ N/m beside 10⁵ N/m, the two
+/// differ by 6e-10 at 1e-5 from its first resonance.) A proportionally damped variant of the
+/// 8-DOF model takes the modal path too.
+#[test]
+fn modal_superposition_equals_the_direct_solve() {
+    use biovib_core::analysis::{
+        Response, frequency_response, frequency_response_direct, linearize_at_equilibrium,
+    };
+    let mut compared = 0;
+    let mut check = |what: &str, lin: &biovib_core::LinearSystem, freqs: &[f64]| {
+        let n = lin.m.nrows();
+        let mut responses: Vec<Response> = (0..n).map(Response::Transmissibility).collect();
+        responses.push(Response::ApparentMass);
+        responses.push(Response::Impedance);
+        responses.push(Response::Combination {
+            coefficients: (0..n).map(|j| 1.0 + j as f64).collect(),
+            direct: 0.5,
+        });
+        for input in 0..lin.b_u.ncols() {
+            for r in &responses {
+                let fast = frequency_response(lin, input, r, freqs).unwrap();
+                let slow = frequency_response_direct(lin, input, r, freqs).unwrap();
+                for ((a, b), f) in fast.values.iter().zip(&slow.values).zip(freqs) {
+                    let rel = (a - b).norm() / b.norm().max(1e-300);
+                    assert!(
+                        rel <= 1e-10,
+                        "{what} {r:?} at {f} Hz: {a} vs {b} ({rel:.1e})"
+                    );
+                }
+                compared += 1;
+            }
+        }
+    };
+    let catalog = models::catalog();
+    for info in catalog.iter() {
+        for preset in &info.presets {
+            let model = info.build(preset).unwrap();
+            if model.constraint_count() > 0 || !model.massless().is_empty() {
+                continue;
+            }
+            let (_, lin) = linearize_at_equilibrium(model.as_ref()).unwrap();
+            let modes = biovib_core::analysis::modal_analysis(model.as_ref()).unwrap();
+            let mut freqs = biovib_core::analysis::sweep(0.1, 2000.0, 400, true).unwrap();
+            for f in &modes.undamped.freq_hz {
+                freqs.extend([f * (1.0 - 1e-4), f * (1.0 + 1e-4)]);
+            }
+            check(&format!("{} {preset}", info.id), &lin, &freqs);
+        }
+    }
+    // Rayleigh damping C = αM + βK on the undamped 8-DOF model.
+    let model = catalog
+        .find("hand-arm-8dof")
+        .unwrap()
+        .build("published")
+        .unwrap();
+    let (_, mut lin) = linearize_at_equilibrium(model.as_ref()).unwrap();
+    assert_eq!(lin.c.amax(), 0.0, "the 8-DOF model is undamped");
+    lin.c = &lin.m * 2.0 + &lin.k * 1e-4;
+    let freqs = biovib_core::analysis::sweep(0.5, 1000.0, 300, true).unwrap();
+    check("hand-arm-8dof, Rayleigh damping", &lin, &freqs);
+    assert!(compared >= 90, "{compared}");
+}

@@ -196,12 +196,156 @@ fn solve_in_place(a: &mut DMatrix<Complex<f64>>, b: &mut DVector<Complex<f64>>) 
 }
 
 /// The response to input `input` at the frequencies `freq_hz`.
+///
+/// When the model has no constraints, a positive definite M and a damping the undamped modes
+/// diagonalise (C zero or proportional), the response is the modal superposition
+/// `X = Σ_r φ_r φ_rᵀ b(ω) / (ω_r² − ω² + iω c_r)` — one symmetric eigenproblem, then O(N) per
+/// frequency; otherwise (or with few frequencies) the dynamic stiffness is solved at each
+/// frequency ([`frequency_response_direct`], also the oracle the modal path is tested against).
 pub fn frequency_response(
     lin: &LinearSystem,
     input: usize,
     response: &Response,
     freq_hz: &[f64],
 ) -> Result<FrequencyResponse, FrfError> {
+    check_request(lin, input, response, freq_hz)?;
+    if freq_hz.len() >= lin.m.nrows().max(4)
+        && let Some(modal) = ModalBasis::of(lin)
+    {
+        return modal.response(lin, input, response, freq_hz);
+    }
+    frequency_response_direct(lin, input, response, freq_hz)
+}
+
+/// Largest ratio of the modal terms' summed sizes to their sum that the modal superposition
+/// accepts (each term is exact to a few units of rounding: 1e3 keeps the sum within ≈ 1e-12).
+const CANCELLATION_LIMIT: f64 = 1e3;
+
+/// The undamped modes of an unconstrained linearisation whose damping they diagonalise.
+struct ModalBasis {
+    /// ω_r², rad²/s².
+    omega2: Vec<f64>,
+    /// Modal damping φ_rᵀ C φ_r, 1/s.
+    damping: Vec<f64>,
+    /// Mass-normalised shapes, one column per mode.
+    shapes: DMatrix<f64>,
+}
+
+impl ModalBasis {
+    /// `None` when the modal path does not apply: constraints, M not positive definite, K
+    /// indefinite, or a damping that couples the modes (off-diagonal φᵀCφ above 1e-13 of C).
+    fn of(lin: &LinearSystem) -> Option<ModalBasis> {
+        if lin.constraint_count() > 0 || lin.m.nrows() == 0 {
+            return None;
+        }
+        let modes = super::modes::undamped_modes(&lin.m, &lin.k).ok()?;
+        let phi = modes.shapes;
+        let modal_c = phi.transpose() * &lin.c * &phi;
+        let n = phi.ncols();
+        let c_scale = lin.c.amax();
+        for i in 0..n {
+            for j in 0..n {
+                if i != j && modal_c[(i, j)].abs() > 1e-13 * c_scale {
+                    return None;
+                }
+            }
+        }
+        Some(ModalBasis {
+            omega2: modes.omega.iter().map(|w| w * w).collect(),
+            damping: (0..n).map(|r| modal_c[(r, r)]).collect(),
+            shapes: phi,
+        })
+    }
+
+    fn response(
+        &self,
+        lin: &LinearSystem,
+        input: usize,
+        response: &Response,
+        freq_hz: &[f64],
+    ) -> Result<FrequencyResponse, FrfError> {
+        let c = |re: f64, im: f64| Complex::new(re, im);
+        let phi = &self.shapes;
+        let modes = self.omega2.len();
+        // The input's modal forces: Φᵀ B_u, Φᵀ B_u̇, Φᵀ B_ü.
+        let project = |b: &DMatrix<f64>| -> Vec<f64> {
+            (0..modes)
+                .map(|r| (0..phi.nrows()).map(|i| phi[(i, r)] * b[(i, input)]).sum())
+                .collect()
+        };
+        let (p0, p1, p2) = (project(&lin.b_u), project(&lin.b_ud), project(&lin.b_udd));
+        // The response's row in modal coordinates, as rows multiplying 1, iω and −ω².
+        let n = phi.nrows();
+        let row = |weights: &dyn Fn(usize) -> f64| -> Vec<f64> {
+            (0..modes)
+                .map(|r| (0..n).map(|j| weights(j) * phi[(j, r)]).sum())
+                .collect()
+        };
+        let zero = vec![0.0; modes];
+        let k = input;
+        let (r0, r1, r2, direct): (Vec<f64>, Vec<f64>, Vec<f64>, [f64; 3]) = match response {
+            Response::Transmissibility(j) => {
+                (row(&|i| f64::from(i == *j)), zero.clone(), zero, [0.0; 3])
+            }
+            Response::Combination {
+                coefficients,
+                direct,
+            } => (
+                row(&|i| coefficients[i]),
+                zero.clone(),
+                zero,
+                [*direct, 0.0, 0.0],
+            ),
+            Response::ApparentMass | Response::Impedance => (
+                row(&|j| lin.f_q[(k, j)]),
+                row(&|j| lin.f_qd[(k, j)]),
+                row(&|j| lin.f_qdd[(k, j)]),
+                [lin.f_u[(k, k)], lin.f_ud[(k, k)], lin.f_udd[(k, k)]],
+            ),
+        };
+        let mut values = Vec::with_capacity(freq_hz.len());
+        for &f in freq_hz {
+            let w = TAU * f;
+            let mut value = c(direct[0] - w * w * direct[2], w * direct[1]);
+            // The sum of the terms' sizes: where the terms cancel (far above the modes, at a
+            // coordinate the input does not reach directly) the sum keeps fewer digits than the
+            // terms, and this frequency is solved directly instead.
+            let mut size = value.norm();
+            for r in 0..modes {
+                let denominator = c(self.omega2[r] - w * w, w * self.damping[r]);
+                if denominator.norm() == 0.0 {
+                    return Err(FrfError::Singular { freq_hz: f });
+                }
+                let eta = c(p0[r] - w * w * p2[r], w * p1[r]) / denominator;
+                let term = c(r0[r] - w * w * r2[r], w * r1[r]) * eta;
+                size += term.norm();
+                value += term;
+            }
+            if size > CANCELLATION_LIMIT * value.norm() {
+                let one = frequency_response_direct(lin, input, response, &[f])?;
+                values.push(one.values[0]);
+                continue;
+            }
+            values.push(match response {
+                Response::ApparentMass => value / c(-w * w, 0.0),
+                Response::Impedance => value / c(0.0, w),
+                _ => value,
+            });
+        }
+        Ok(FrequencyResponse {
+            freq_hz: freq_hz.to_vec(),
+            values,
+        })
+    }
+}
+
+/// What every way of computing a response checks first.
+fn check_request(
+    lin: &LinearSystem,
+    input: usize,
+    response: &Response,
+    freq_hz: &[f64],
+) -> Result<(), FrfError> {
     let n = lin.m.nrows();
     let inputs = lin.b_u.ncols();
     if input >= inputs {
@@ -231,6 +375,19 @@ pub fn frequency_response(
     {
         return Err(FrfError::ZeroFrequency { freq_hz: f });
     }
+    Ok(())
+}
+
+/// [`frequency_response`] by solving the dynamic stiffness (with the constraints' rows) at
+/// every frequency: the general path.
+pub fn frequency_response_direct(
+    lin: &LinearSystem,
+    input: usize,
+    response: &Response,
+    freq_hz: &[f64],
+) -> Result<FrequencyResponse, FrfError> {
+    check_request(lin, input, response, freq_hz)?;
+    let n = lin.m.nrows();
     let c = |re: f64, im: f64| Complex::new(re, im);
     let k = lin.constraint_count();
     let mut a = DMatrix::from_element(n + k, n + k, c(0.0, 0.0));

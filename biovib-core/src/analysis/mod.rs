@@ -39,7 +39,10 @@ pub use exposure::{
     Axis, DirectiveValue, Exposure, ExposureError, Metrics, RUNNING_RMS_TAU, daily_exposure,
     daily_vdv, hours_to_reach_a8, hours_to_reach_vdv, metrics, running_rms,
 };
-pub use frf::{FrequencyResponse, FrfError, MAX_POINTS, Response, frequency_response, sweep};
+pub use frf::{
+    FrequencyResponse, FrfError, MAX_POINTS, Response, frequency_response,
+    frequency_response_direct, sweep,
+};
 pub use ligament::{LigamentLaw, TOE_STRAIN};
 pub use modes::{
     DampedMode, DampedModes, ModalError, Modes, condensed_undamped_modes, damped_modes,
