@@ -29,6 +29,15 @@ fn output(model: &dyn DynModel, point: &EquilibriumPoint, name: &str) -> f64 {
     point.outputs[i]
 }
 
+/// The 3-D knee's tibia pose from its coordinates, independently of the model: the rotation
+/// R = Rz(−flexion) Rx(adduction) Ry(rotation) (nalgebra's) and the translation.
+fn pose(q: &[f64]) -> (Rotation3<f64>, Vector3<f64>) {
+    let r = Rotation3::from_axis_angle(&Vector3::z_axis(), -q[3])
+        * Rotation3::from_axis_angle(&Vector3::x_axis(), q[4])
+        * Rotation3::from_axis_angle(&Vector3::y_axis(), q[5]);
+    (r, Vector3::new(q[0], q[1], q[2]))
+}
+
 fn path(model: &mut dyn DynModel, degrees: &[f64]) -> Vec<EquilibriumPoint> {
     let values: Vec<f64> = degrees.iter().map(|d| d.to_radians()).collect();
     equilibrium_path(model, "posture", &values).unwrap()
@@ -115,11 +124,8 @@ fn sphere_on_plane_contact_geometry() {
     };
     let mut values = ConstraintValues::zeros(3, 6, 3);
     model.constraints(&s, &mut values).unwrap();
-    // R = Rz(−flexion) Rx(adduction) Ry(rotation); the centre in the tibia frame Rᵀ(c − t).
-    let r = Rotation3::from_axis_angle(&Vector3::z_axis(), -q[3])
-        * Rotation3::from_axis_angle(&Vector3::x_axis(), q[4])
-        * Rotation3::from_axis_angle(&Vector3::y_axis(), q[5]);
-    let t = Vector3::new(q[0], q[1], q[2]);
+    // The centre in the tibia frame, Rᵀ(c − t).
+    let (r, t) = pose(&q);
     for (k, (centre, radius, plane)) in [
         (p.medial_centre, p.medial_radius, p.medial_plane),
         (p.lateral_centre, p.lateral_radius, p.lateral_plane),
@@ -225,11 +231,7 @@ fn three_dimensional_equilibria_balance() {
     let mut model = Erased::new(knee_3d::Model::new(p));
     let law = LigamentLaw::Published;
     for point in path(&mut model, &[0.0, 45.0, 90.0]) {
-        let q = &point.state.q;
-        let r = Rotation3::from_axis_angle(&Vector3::z_axis(), -q[3])
-            * Rotation3::from_axis_angle(&Vector3::x_axis(), q[4])
-            * Rotation3::from_axis_angle(&Vector3::y_axis(), q[5]);
-        let t = Vector3::new(q[0], q[1], q[2]);
+        let (r, t) = pose(&point.state.q);
         let mut force = Vector3::new(0.0, -p.m * p.g, 0.0);
         for i in 0..10 {
             let femur = Vector3::new(p.lig_fx[i], p.lig_fy[i], p.lig_fz[i]);

@@ -113,6 +113,15 @@ fn units_are_documented() {
         flat_units(elbow_2dof::Model::OUTPUT_FIELDS),
         vec!["m", "m", "m", "rad", "rad"]
     );
+    // One flattened value's unit, by name.
+    use biovib_core::flat_unit;
+    let knee = models::knee_sagittal::Model::PARAMETER_FIELDS;
+    assert_eq!(flat_unit(knee, "lig_k_3"), "N");
+    assert_eq!(flat_unit(knee, "lig_l0_9"), "m");
+    assert_eq!(flat_unit(knee, "posture"), "rad");
+    assert_eq!(flat_unit(knee, "lig_k_10"), "", "out of the array");
+    assert_eq!(flat_unit(knee, "lig_k"), "", "an array field's name alone");
+    assert_eq!(flat_unit(knee, "nope"), "");
     for info in models::catalog().iter() {
         let m = info.build(info.default_preset().unwrap()).unwrap();
         for u in flat_units(m.coordinate_fields())

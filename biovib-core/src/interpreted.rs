@@ -10,8 +10,8 @@ use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::analysis::DynModel;
-use crate::analysis::DynState;
+use crate::analysis::copy_out;
+use crate::analysis::{DynModel, DynState};
 use crate::codegen::{Compiled, FieldGroup, compile, first_paragraph};
 use crate::equations::{EquationRoots, EquationText};
 use crate::lagrange::{LINEARIZATION_BLOCKS, Lowered};
@@ -333,23 +333,25 @@ impl Interpreted {
         Ok(())
     }
 
+    /// [`Interpreted::check`] and the accelerations' length.
+    fn check_with(&self, s: &DynState, qdd: &[f64]) -> Result<(), ModelError> {
+        self.check(s)?;
+        let n = self.definition.lowered.n;
+        if qdd.len() != n {
+            return Err(ModelError::WrongLength {
+                what: "the accelerations",
+                expected: n,
+                got: qdd.len(),
+            });
+        }
+        Ok(())
+    }
+
     /// M from its upper triangle as the tape lays it out.
     fn mass_of(&self, out: &[f64]) -> DMatrix<f64> {
         let l = &self.definition.lowered;
         DMatrix::from_fn(l.n, l.n, |i, j| out[l.upper_index(i, j)])
     }
-}
-
-fn copy_into(src: &[f64], dst: &mut [f64], what: &'static str) -> Result<(), ModelError> {
-    if src.len() != dst.len() {
-        return Err(ModelError::WrongLength {
-            what,
-            expected: src.len(),
-            got: dst.len(),
-        });
-    }
-    dst.copy_from_slice(src);
-    Ok(())
 }
 
 impl DynModel for Interpreted {
@@ -582,7 +584,7 @@ impl DynModel for Interpreted {
         let l = &self.definition.lowered;
         if l.k > 0 || !l.massless.is_empty() {
             let a = crate::analysis::accelerations(self, s)?;
-            return copy_into(&a.qdd, qdd, "the accelerations");
+            return copy_out(&a.qdd, qdd, "the accelerations");
         }
         let mut m = DMatrix::zeros(l.n, l.n);
         let mut f = DVector::zeros(l.n);
@@ -596,42 +598,17 @@ impl DynModel for Interpreted {
         let chol = m
             .cholesky()
             .ok_or(ModelError::MassNotPositiveDefinite { t: s.t })?;
-        copy_into(chol.solve(&f).as_slice(), qdd, "the accelerations")
+        copy_out(chol.solve(&f).as_slice(), qdd, "the accelerations")
     }
     fn input_forces(&self, s: &DynState, qdd: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
-        self.check(s)?;
-        let l = &self.definition.lowered;
-        if qdd.len() != l.n {
-            return Err(ModelError::WrongLength {
-                what: "the accelerations",
-                expected: l.n,
-                got: qdd.len(),
-            });
-        }
+        self.check_with(s, qdd)?;
         let v = self.run(&self.tapes.input_forces, s, qdd, &[]);
-        copy_into(&v, out, "the input forces")?;
-        if l.k > 0 {
-            // The inputs feel the constraint forces too: −Φ_uᵀλ.
-            let mut values = ConstraintValues::zeros(l.k, l.n, l.nu);
-            self.constraints(s, &mut values)?;
-            let lambda = crate::analysis::balancing_multipliers(self, s, qdd, &values)?;
-            let reaction = values.jac_u.transpose() * lambda;
-            for (o, r) in out.iter_mut().zip(reaction.iter()) {
-                *o -= r;
-            }
-        }
-        Ok(())
+        copy_out(&v, out, "the input forces")?;
+        crate::analysis::subtract_input_reactions(self, s, qdd, out)
     }
     fn linearize(&self, s: &DynState, qdd: &[f64]) -> Result<LinearSystem, ModelError> {
-        self.check(s)?;
+        self.check_with(s, qdd)?;
         let l = &self.definition.lowered;
-        if qdd.len() != l.n {
-            return Err(ModelError::WrongLength {
-                what: "the accelerations",
-                expected: l.n,
-                got: qdd.len(),
-            });
-        }
         let v = self.run(&self.tapes.linearization, s, qdd, &[]);
         let mut offset = l.upper_len();
         let mut blocks = Vec::with_capacity(LINEARIZATION_BLOCKS.len());

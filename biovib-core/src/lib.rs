@@ -58,7 +58,7 @@ pub use model::Lagrangian;
 #[cfg(feature = "numerics")]
 pub use model::{
     ConstraintForceJacobians, ConstraintValues, LinearAlloc, LinearSystem, Linearization,
-    ModelError, OutputValues, ParamField, State, Structure, flat_units,
+    ModelError, OutputValues, ParamField, State, Structure, flat_unit, flat_units,
 };
 
 /// The linear-algebra crate of the generated code and of the analysis.

@@ -422,6 +422,22 @@ pub fn flat_units(fields: &[ParamField]) -> Vec<&str> {
         .collect()
 }
 
+/// The unit of the flattened value `name` of `fields` (`k` of a scalar field, `k_3` of an
+/// array field), or `""` when no field has it.
+pub fn flat_unit<'a>(fields: &'a [ParamField], name: &str) -> &'a str {
+    fields
+        .iter()
+        .find(|f| match f.len {
+            None => f.name == name,
+            Some(n) => name
+                .strip_prefix(f.name.as_ref())
+                .and_then(|rest| rest.strip_prefix('_'))
+                .and_then(|i| i.parse::<usize>().ok())
+                .is_some_and(|i| i < n),
+        })
+        .map_or("", ParamField::unit)
+}
+
 /// The outputs of a model at a state: y, ẏ and ÿ, one entry per (flattened) output.
 #[derive(Clone, PartialEq, Debug, Default)]
 pub struct OutputValues {

@@ -100,7 +100,7 @@ pub mod knee_3d {
         pub lig_ty: [f64; B],
         /// Tibial insertions, tibia frame, lateral, m.
         pub lig_tz: [f64; B],
-        /// Linear stiffness of each bundle, N (force per unit strain).
+        /// Linear stiffness of each bundle (force per unit strain), N.
         pub lig_k: [f64; B],
         /// Slack length of each bundle, m.
         pub lig_l0: [f64; B],

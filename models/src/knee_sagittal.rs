@@ -93,7 +93,7 @@ pub mod knee_sagittal {
         pub lig_ty: [f64; B],
         /// Out-of-plane offset of each bundle (tibial minus femoral insertion), m.
         pub lig_dz: [f64; B],
-        /// Linear stiffness of each bundle, N (force per unit strain).
+        /// Linear stiffness of each bundle (force per unit strain), N.
         pub lig_k: [f64; B],
         /// Slack length of each bundle, m.
         pub lig_l0: [f64; B],

@@ -9,7 +9,7 @@ use super::args::{ModelArgs, finite, points};
 use super::frf::FrfFormat;
 use super::{CliError, Context, usage};
 use crate::analysis::{SweepError, equilibrium_path, parameter_values};
-use crate::biovib_core::flat_units;
+use crate::biovib_core::flat_unit;
 
 /// `biovib sweep <id> --param NAME --from A --to B [--points N]`.
 #[derive(clap::Args, Debug)]
@@ -67,17 +67,7 @@ impl SweepArgs {
             .map(|p| p.modes.undamped.freq_hz.len())
             .max()
             .unwrap_or(0);
-        // Flattened names and units are aligned field by field.
-        let unit_of = |fields, names: &[&str], name: &str| -> String {
-            let units = flat_units(fields);
-            names
-                .iter()
-                .position(|n| *n == name)
-                .and_then(|i| units.get(i))
-                .map(|u| u.to_string())
-                .unwrap_or_default()
-        };
-        let param_unit = unit_of(model.parameter_fields(), &model.parameters(), &self.param);
+        let param_unit = flat_unit(model.parameter_fields(), &self.param);
         let mut header = vec![self.param.clone()];
         header.extend(coords.iter().map(|c| c.to_string()));
         header.extend((0..k).map(|j| format!("lambda_{j}")));
@@ -117,14 +107,11 @@ impl SweepArgs {
                 for c in &coords {
                     units.insert(
                         c.to_string(),
-                        json!(unit_of(model.coordinate_fields(), &coords, c)),
+                        json!(flat_unit(model.coordinate_fields(), c)),
                     );
                 }
                 for y in &outputs {
-                    units.insert(
-                        y.to_string(),
-                        json!(unit_of(model.output_fields(), &outputs, y)),
-                    );
+                    units.insert(y.to_string(), json!(flat_unit(model.output_fields(), y)));
                 }
                 super::json(
                     out,

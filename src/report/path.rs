@@ -52,16 +52,7 @@ pub fn path_section(
     let mut swept = model.boxed_clone();
     let points =
         equilibrium_path(swept.as_mut(), &spec.parameter, &values).map_err(|e| e.to_string())?;
-    let unit = crate::biovib_core::flat_units(model.parameter_fields())
-        .get(
-            model
-                .parameters()
-                .iter()
-                .position(|p| *p == spec.parameter)
-                .unwrap_or(usize::MAX),
-        )
-        .map(|u| u.to_string())
-        .unwrap_or_default();
+    let unit = crate::biovib_core::flat_unit(model.parameter_fields(), &spec.parameter).to_string();
     let degrees = unit == "rad";
     let shown = |v: f64| if degrees { v.to_degrees() } else { v };
     let (x_unit, x): (String, Vec<f64>) = (

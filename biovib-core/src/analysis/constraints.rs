@@ -383,6 +383,29 @@ pub fn linearize_with<M: DynModel + ?Sized>(
     Ok(lin)
 }
 
+/// The inputs feel the constraint forces too: subtracts `Φ_uᵀλ` (λ the multipliers that
+/// balance the state at accelerations `qdd`) from the Lagrangian input forces `out`. Nothing
+/// to do without constraints.
+pub(crate) fn subtract_input_reactions<M: DynModel + ?Sized>(
+    model: &M,
+    s: &DynState,
+    qdd: &[f64],
+    out: &mut [f64],
+) -> Result<(), ModelError> {
+    let k = model.constraint_count();
+    if k == 0 {
+        return Ok(());
+    }
+    let mut values = ConstraintValues::zeros(k, model.dof(), model.input_count());
+    model.constraints(s, &mut values)?;
+    let lambda = balancing_multipliers(model, s, qdd, &values)?;
+    let reaction = values.jac_u.transpose() * lambda;
+    for (o, r) in out.iter_mut().zip(reaction.iter()) {
+        *o -= r;
+    }
+    Ok(())
+}
+
 /// The multipliers with `Φ_qᵀλ = M q̈ − f` at `(s, qdd)`, least squares.
 pub fn balancing_multipliers<M: DynModel + ?Sized>(
     model: &M,

@@ -181,7 +181,8 @@ fn fixed<const K: usize>(v: &[f64], what: &'static str) -> Result<SVector<f64, K
     Ok(SVector::from_column_slice(v))
 }
 
-fn copy_out(src: &[f64], dst: &mut [f64], what: &'static str) -> Result<(), ModelError> {
+/// Copies `src` into `dst`, an error naming `what` when their lengths differ.
+pub(crate) fn copy_out(src: &[f64], dst: &mut [f64], what: &'static str) -> Result<(), ModelError> {
     if dst.len() != src.len() {
         return Err(ModelError::WrongLength {
             what,
@@ -337,17 +338,7 @@ where
             out,
             "the input forces",
         )?;
-        if M::CONSTRAINT_COUNT > 0 {
-            // The inputs feel the constraint forces too: −Φ_uᵀλ.
-            let mut values = ConstraintValues::zeros(M::CONSTRAINT_COUNT, N, NU);
-            self.0.constraints(&st, &mut values)?;
-            let lambda = super::constraints::balancing_multipliers(self, s, qdd, &values)?;
-            let reaction = values.jac_u.transpose() * lambda;
-            for (o, r) in out.iter_mut().zip(reaction.iter()) {
-                *o -= r;
-            }
-        }
-        Ok(())
+        super::constraints::subtract_input_reactions(self, s, qdd, out)
     }
     fn linearize(&self, s: &DynState, qdd: &[f64]) -> Result<LinearSystem, ModelError> {
         let st = self.state(s)?;

@@ -304,6 +304,8 @@ impl ModalBasis {
             ),
         };
         let mut values = Vec::with_capacity(freq_hz.len());
+        // Frequencies where the modal terms cancel, solved directly afterwards, all at once.
+        let mut cancelled = Vec::new();
         for &f in freq_hz {
             let w = TAU * f;
             let mut value = c(direct[0] - w * w * direct[2], w * direct[1]);
@@ -322,8 +324,8 @@ impl ModalBasis {
                 value += term;
             }
             if size > CANCELLATION_LIMIT * value.norm() {
-                let one = frequency_response_direct(lin, input, response, &[f])?;
-                values.push(one.values[0]);
+                cancelled.push(values.len());
+                values.push(value);
                 continue;
             }
             values.push(match response {
@@ -331,6 +333,13 @@ impl ModalBasis {
                 Response::Impedance => value / c(0.0, w),
                 _ => value,
             });
+        }
+        if !cancelled.is_empty() {
+            let at: Vec<f64> = cancelled.iter().map(|&i| freq_hz[i]).collect();
+            let solved = solve_direct(lin, input, response, &at)?;
+            for (&i, v) in cancelled.iter().zip(solved.values) {
+                values[i] = v;
+            }
         }
         Ok(FrequencyResponse {
             freq_hz: freq_hz.to_vec(),
@@ -387,6 +396,16 @@ pub fn frequency_response_direct(
     freq_hz: &[f64],
 ) -> Result<FrequencyResponse, FrfError> {
     check_request(lin, input, response, freq_hz)?;
+    solve_direct(lin, input, response, freq_hz)
+}
+
+/// The direct solve of a request already checked.
+fn solve_direct(
+    lin: &LinearSystem,
+    input: usize,
+    response: &Response,
+    freq_hz: &[f64],
+) -> Result<FrequencyResponse, FrfError> {
     let n = lin.m.nrows();
     let c = |re: f64, im: f64| Complex::new(re, im);
     let k = lin.constraint_count();
@@ -496,6 +515,43 @@ mod tests {
             f_udd: one(0.0),
             phi_q: DMatrix::zeros(0, 1),
             phi_u: DMatrix::zeros(0, 1),
+        }
+    }
+
+    /// A base-excited two-mass chain with damping `c` (2 × 2).
+    fn chain(c: DMatrix<f64>) -> LinearSystem {
+        let (k1, k2) = (4.0e4, 1.5e4);
+        LinearSystem {
+            m: DMatrix::from_row_slice(2, 2, &[3.0, 0.0, 0.0, 1.0]),
+            k: DMatrix::from_row_slice(2, 2, &[k1 + k2, -k2, -k2, k2]),
+            c,
+            b_u: DMatrix::from_row_slice(2, 1, &[k1, 0.0]),
+            ..LinearSystem::zeros_generic(nalgebra::Dyn(2), nalgebra::Dyn(1))
+        }
+    }
+
+    #[test]
+    fn the_modal_path_applies_to_proportional_damping_only_and_agrees() {
+        let undamped = chain(DMatrix::zeros(2, 2));
+        let rayleigh = {
+            let l = chain(DMatrix::zeros(2, 2));
+            chain(&l.m * 3.0 + &l.k * 2e-4)
+        };
+        // A damper at the upper mass alone couples the modes.
+        let coupled = chain(DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 0.0, 40.0]));
+        assert!(ModalBasis::of(&undamped).is_some());
+        assert!(ModalBasis::of(&rayleigh).is_some());
+        assert!(ModalBasis::of(&coupled).is_none());
+        let f = sweep(0.5, 50.0, 60, true).unwrap();
+        for lin in [&undamped, &rayleigh] {
+            let modal = ModalBasis::of(lin)
+                .unwrap()
+                .response(lin, 0, &Response::Transmissibility(1), &f)
+                .unwrap();
+            let direct = solve_direct(lin, 0, &Response::Transmissibility(1), &f).unwrap();
+            for (a, b) in modal.values.iter().zip(&direct.values) {
+                assert!((a - b).norm() <= 1e-12 * b.norm(), "{a} vs {b}");
+            }
         }
     }
 

@@ -29,10 +29,12 @@ mod state_space;
 mod sweep;
 mod weighting;
 
+pub(crate) use constraints::subtract_input_reactions;
 pub use constraints::{
     Accelerations, PROJECTION_STEPS, Projection, ProjectionError, accelerations,
     balancing_multipliers, linearize_with, null_space, project, rank,
 };
+pub(crate) use dynamic::copy_out;
 pub use dynamic::{DynEvaluation, DynModel, DynState, Erased};
 pub use equilibrium::{EquilibriumError, MAX_ITERATIONS, static_equilibrium};
 pub use exposure::{
