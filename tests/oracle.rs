@@ -203,10 +203,22 @@ where
         .flat_map(|i| (0..N).map(move |j| (i, j)))
         .map(|(i, j)| m[(i, j)])
         .collect();
-    // The text holds the expanded forms, which cancel like terms numerically: compared at the
-    // scale of the terms they sum (measured on the same tape with every value made positive),
-    // at the same 1e-12.
-    let scale = tape.magnitudes(&values);
+    // The text holds the presented forms, the generated code the derived ones; either may
+    // cancel like terms numerically (cos(θ1 − θ2) near a quarter turn is a small difference of
+    // sin·sin and cos·cos products in the derived form): compared at the scale of the larger of
+    // the two forms' terms (measured on their tapes with every value made positive), at the
+    // same 1e-12.
+    let derived = system.derive().unwrap();
+    let mut derived_outputs: Vec<_> = derived.mass.iter().flatten().copied().collect();
+    derived_outputs.extend(&derived.forcing);
+    derived_outputs.extend(&derived.input_forces);
+    let derived_scale = Tape::build(&mut system.arena, &derived_outputs).magnitudes(&values);
+    let scale: Vec<f64> = tape
+        .magnitudes(&values)
+        .iter()
+        .zip(&derived_scale)
+        .map(|(a, b)| a.max(*b))
+        .collect();
     let near = |got: &[f64], expected: &[f64], scale: &[f64]| {
         got.iter()
             .zip(expected)
@@ -229,7 +241,7 @@ where
         &out[N * N + N..]
     );
 
-    let eq = system.derive().unwrap();
+    let eq = derived;
     let values = symbol_values(&system, &model.parameter_values(), s, &qdd);
     let mut lin_outputs: Vec<_> = eq.stiffness.iter().flatten().copied().collect();
     lin_outputs.extend(eq.damping.iter().flatten());
