@@ -1,5 +1,6 @@
 //! How long deriving a model takes (what the macro does at compile time), for the elbow and
-//! for an 8-link pendulum chain, and how large the generated tapes are.
+//! for pendulum chains of 2 to 32 links (the 8-link test chain with its length changed), and
+//! how large the generated tapes are.
 
 use std::hint::black_box;
 
@@ -34,29 +35,41 @@ fn derive_and_lower(m: &syn::ItemMod) -> Tape {
     Tape::build(&mut c.system.arena, &outputs)
 }
 
+/// The test chain's source with `LINKS` links.
+fn chain(links: usize) -> syn::ItemMod {
+    let source = include_str!("../tests/common/chain8.rs").replace(
+        "pub const LINKS: usize = 8;",
+        &format!("pub const LINKS: usize = {links};"),
+    );
+    module(&source)
+}
+
 fn bench(c: &mut Criterion) {
-    let cases = [
-        (
-            "elbow-2dof",
-            module(include_str!("../models/src/elbow_2dof.rs")),
-        ),
-        (
-            "8-link chain",
-            module(include_str!("../tests/common/chain8.rs")),
-        ),
-    ];
+    let mut cases = vec![(
+        "elbow-2dof".to_string(),
+        module(include_str!("../models/src/elbow_2dof.rs")),
+    )];
+    for links in [2, 4, 8, 16, 32] {
+        cases.push((format!("{links}-link chain"), chain(links)));
+    }
     for (name, m) in &cases {
+        let start = std::time::Instant::now();
         let tape = derive_and_lower(m);
         let k = tape.counts();
         eprintln!(
-            "{name}: M+f tape of {} instructions ({} add/sub, {} mul, {} div, {} transcendental)",
-            k.total, k.add, k.mul, k.div, k.transcendental
+            "{name}: M+f tape of {} instructions ({} add/sub, {} mul, {} div, {} transcendental), first derivation {:.3} s",
+            k.total,
+            k.add,
+            k.mul,
+            k.div,
+            k.transcendental,
+            start.elapsed().as_secs_f64()
         );
     }
     let mut g = c.benchmark_group("derivation");
-    g.sample_size(20);
+    g.sample_size(10);
     for (name, m) in &cases {
-        g.bench_function(*name, |b| b.iter(|| derive_and_lower(black_box(m))));
+        g.bench_function(name.as_str(), |b| b.iter(|| derive_and_lower(black_box(m))));
     }
     g.finish();
 }

@@ -1,13 +1,37 @@
 //! Modal analysis of the 8-DOF hand–arm model: linearisation (generated code) plus the
-//! generalised symmetric eigenproblem, and the two parts alone.
+//! generalised symmetric eigenproblem, and the parts alone. The baseline is the general path
+//! this crate used before (Cholesky of M in dynamic sizes, a vector per mode), kept here so
+//! that every run measures the ratio.
 
 use std::hint::black_box;
 
-use biovib_core::analysis::{modes_of, undamped_modes};
+use biovib_core::analysis::{modes_of, natural_frequencies_of, undamped_modes, undamped_modes_of};
 use biovib_core::{Lagrangian, State};
 use criterion::{Criterion, criterion_group, criterion_main};
 use models::hand_arm_8dof::{Model, published};
-use nalgebra::SVector;
+use nalgebra::{Cholesky, DMatrix, DVector, SVector};
+
+/// The general path: `M = L Lᵀ`, `A = L⁻¹ K L⁻ᵀ`, one triangular solve per mode.
+fn baseline(m: &DMatrix<f64>, k: &DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
+    let n = m.nrows();
+    let l = Cholesky::new(m.clone()).expect("positive definite").l();
+    let x = l.solve_lower_triangular(k).expect("regular");
+    let a = l.solve_lower_triangular(&x.transpose()).expect("regular");
+    let a = (&a + a.transpose()) * 0.5;
+    let eig = a.symmetric_eigen();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    let lt = l.transpose();
+    let mut shapes = DMatrix::zeros(n, n);
+    let mut omega = Vec::with_capacity(n);
+    for (col, &i) in order.iter().enumerate() {
+        omega.push(eig.eigenvalues[i].max(0.0).sqrt());
+        let v = eig.eigenvectors.column(i).into_owned();
+        let phi: DVector<f64> = lt.solve_upper_triangular(&v).expect("regular");
+        shapes.set_column(col, &phi);
+    }
+    (omega, shapes)
+}
 
 fn bench(c: &mut Criterion) {
     let model = Model::new(published());
@@ -18,11 +42,26 @@ fn bench(c: &mut Criterion) {
     });
     let lin = model.linearize(&s, &SVector::zeros());
     let d = lin.to_dynamic();
-    let (m, k) = (d.m, d.k);
-    g.bench_function("eigen (undamped)", |b| {
+    let (m, k) = (d.m.clone(), d.k.clone());
+    g.bench_function("eigen, baseline (Cholesky, dynamic sizes)", |b| {
+        b.iter(|| baseline(black_box(&m), black_box(&k)))
+    });
+    g.bench_function("eigen (dynamic sizes)", |b| {
         b.iter(|| undamped_modes(black_box(&m), black_box(&k)).unwrap())
     });
-    g.bench_function("linearize + eigen", |b| {
+    g.bench_function("eigen (static sizes)", |b| {
+        b.iter(|| undamped_modes_of(black_box(&lin.m), black_box(&lin.k)).unwrap())
+    });
+    g.bench_function("frequencies only (static sizes)", |b| {
+        b.iter(|| natural_frequencies_of(black_box(&lin.m), black_box(&lin.k)).unwrap())
+    });
+    g.bench_function("linearize + eigen, static sizes", |b| {
+        b.iter(|| {
+            let lin = black_box(&model).linearize(black_box(&s), &SVector::zeros());
+            undamped_modes_of(&lin.m, &lin.k).unwrap()
+        })
+    });
+    g.bench_function("linearize + modes_of (dynamic, any model)", |b| {
         b.iter(|| {
             let lin = black_box(&model).linearize(black_box(&s), &SVector::zeros());
             modes_of(&lin.to_dynamic(), Vec::new()).unwrap()

@@ -1,17 +1,31 @@
 //! Frequency responses and time integration: FRF of 1000 frequencies for the 8-DOF hand–arm
 //! model; 10 s of the 8-DOF model under a 100 Hz sine and of the ISO 4-DOF body under a 5 Hz
 //! sine, exact stepping beside the integrators, with the right-hand-side and Jacobian
-//! evaluations each run needs.
+//! evaluations each run needs; the cost of one right-hand side (M q̈ = f) by the general path
+//! (M and f, Cholesky) beside the paths the models' structure allows; 10 s of a nonlinear
+//! pendulum (the 8-link chain, M depends on the angles) with Tsit45.
+
+#[path = "../tests/common/chain8.rs"]
+mod chain8;
 
 use std::hint::black_box;
 
 use biovib_core::analysis::{
     Method, Options, Response, Signal, Sine, frequency_response, frequency_response_direct,
-    simulate, sweep,
+    simulate, simulate_into, sweep,
 };
-use biovib_core::{DynModel, DynState, Erased};
+use biovib_core::model::solve_spd;
+use biovib_core::{DynModel, DynState, Erased, Lagrangian, State};
 use criterion::{Criterion, criterion_group, criterion_main};
 use models::{body_4dof_iso, hand_arm_8dof};
+use nalgebra::SVector;
+
+type Frf = fn(
+    &biovib_core::LinearSystem,
+    usize,
+    &Response,
+    &[f64],
+) -> Result<biovib_core::analysis::FrequencyResponse, biovib_core::analysis::FrfError>;
 
 fn sine(amplitude: f64, f: f64) -> [Signal; 1] {
     [Signal::Sines(vec![Sine {
@@ -19,6 +33,55 @@ fn sine(amplitude: f64, f: f64) -> [Signal; 1] {
         frequency_hz: f,
         phase_rad: 0.0,
     }])]
+}
+
+/// One right-hand side of the 8-DOF model (constant, diagonal M) and of the 8-link chain
+/// (M depends on q), each beside the general path.
+fn right_hand_side(c: &mut Criterion) {
+    let mut g = c.benchmark_group("right-hand side");
+    let hand = hand_arm_8dof::Model::new(hand_arm_8dof::published());
+    let s = State::<8, 1> {
+        q: SVector::from_fn(|i, _| 1e-4 * (i as f64 + 1.0).sin()),
+        qd: SVector::from_fn(|i, _| 1e-2 * (i as f64 + 1.0).cos()),
+        u: SVector::from_element(1e-4),
+        ..Default::default()
+    };
+    g.bench_function("hand-arm-8dof, general (M, f, Cholesky)", |b| {
+        b.iter(|| {
+            let (m, f) = black_box(&hand).mass_and_forcing(black_box(&s));
+            solve_spd(m, f, s.t).unwrap()
+        })
+    });
+    g.bench_function("hand-arm-8dof, accelerations (diagonal M)", |b| {
+        b.iter(|| black_box(&hand).accelerations(black_box(&s)).unwrap())
+    });
+    // What the integrators do for a constant M: the factor kept, the forcing alone per call.
+    let inverse = hand.mass_matrix(&s).map_diagonal(|v| 1.0 / v);
+    g.bench_function("hand-arm-8dof, forcing and the kept factor", |b| {
+        b.iter(|| {
+            black_box(&hand)
+                .forcing(black_box(&s))
+                .component_mul(&inverse)
+        })
+    });
+    let chain = chain8::chain8::Model::new(chain_params());
+    let theta: [f64; 8] = std::array::from_fn(|i| 0.3 * (i as f64).sin());
+    let omega: [f64; 8] = std::array::from_fn(|i| 0.8 * (2.0 * i as f64).cos());
+    let sc = State::<8, 0>::new(theta, omega);
+    g.bench_function("8-link chain, accelerations (M(q), Cholesky)", |b| {
+        b.iter(|| black_box(&chain).accelerations(black_box(&sc)).unwrap())
+    });
+    g.finish();
+}
+
+fn chain_params() -> chain8::chain8::Params {
+    chain8::chain8::Params {
+        m: [1.0, 0.8, 1.2, 0.5, 0.9, 1.1, 0.7, 0.6],
+        l: [0.3, 0.25, 0.2, 0.35, 0.15, 0.3, 0.2, 0.25],
+        k: [10.0; 8],
+        c: [0.5; 8],
+        g: 9.81,
+    }
 }
 
 fn bench(c: &mut Criterion) {
@@ -52,6 +115,30 @@ fn bench(c: &mut Criterion) {
             .unwrap()
         })
     });
+    // A non-proportionally damped model: complex modes beside the direct solve.
+    let iso = Erased::<_, 4, 1>(body_4dof_iso::Model::new(body_4dof_iso::published()));
+    let iso_lin = iso
+        .linearize(&DynState::at_rest(&[0.0; 4], 1), &[0.0; 4])
+        .unwrap();
+    for (name, f) in [
+        ("complex modes", frequency_response as Frf),
+        ("direct", frequency_response_direct as Frf),
+    ] {
+        g.bench_function(
+            format!("body-4dof-iso FRF, 1000 frequencies ({name})"),
+            |b| {
+                b.iter(|| {
+                    f(
+                        black_box(&iso_lin),
+                        0,
+                        &Response::Transmissibility(3),
+                        black_box(&freqs),
+                    )
+                    .unwrap()
+                })
+            },
+        );
+    }
     g.sample_size(10);
     let hand_model = hand_arm_8dof::Model::new(hand_arm_8dof::published());
     let iso_model = body_4dof_iso::Model::new(body_4dof_iso::published());
@@ -64,10 +151,45 @@ fn bench(c: &mut Criterion) {
         rk4_step: None,
         max_steps: None,
     };
+    // The 8-DOF runs at the default tolerances (what `simulate` uses unless told otherwise).
     for method in [Method::Exact, Method::Tsit45, Method::Bdf] {
-        let o = Options { method, ..opts };
+        let o = Options {
+            method,
+            t_end: 10.0,
+            ..Options::default()
+        };
         let r = simulate(&hand_model, &sine(1e-3, 100.0), [0.0; 8], [0.0; 8], &o).unwrap();
         eprintln!("hand-arm-8dof 10 s, 100 Hz, {method:?}: {:?}", r.statistics);
+        // The integration alone: every sample passed to a sink that keeps one number (the
+        // collecting `simulate` allocates four vectors per sample on top).
+        // Exact stepping costs per output, an adaptive method per step: both at 10 000 and
+        // at 1 000 outputs.
+        let dynamic = Erased::<_, 8, 1>(hand_model);
+        for dt_out in [1e-3, 1e-2] {
+            let o = Options { dt_out, ..o };
+            g.bench_function(
+                format!("hand-arm-8dof 10 s at 100 Hz, {method:?}, streamed every {dt_out} s"),
+                |b| {
+                    b.iter(|| {
+                        let mut last = 0.0;
+                        simulate_into(
+                            black_box(&dynamic),
+                            &sine(1e-3, 100.0),
+                            &[0.0; 8],
+                            &[0.0; 8],
+                            &o,
+                            &mut |_| {},
+                            &mut |sample| {
+                                last = sample.q()[7];
+                                Ok(())
+                            },
+                        )
+                        .unwrap();
+                        last
+                    })
+                },
+            );
+        }
         g.bench_function(format!("hand-arm-8dof 10 s at 100 Hz, {method:?}"), |b| {
             b.iter(|| {
                 simulate(
@@ -107,5 +229,26 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// 10 s of the 8-link chain swinging from a displaced posture, Tsit45 at the default
+/// tolerances: a nonlinear model whose M must be factored at every right-hand side.
+fn pendulum(c: &mut Criterion) {
+    let chain = chain8::chain8::Model::new(chain_params());
+    let q0 = [0.4, 0.3, 0.2, 0.1, 0.0, -0.1, -0.2, -0.3];
+    let o = Options {
+        method: Method::Tsit45,
+        t_end: 10.0,
+        dt_out: 1e-2,
+        ..Options::default()
+    };
+    let r = simulate(&chain, &[], q0, [0.0; 8], &o).unwrap();
+    eprintln!("8-link chain 10 s, Tsit45: {:?}", r.statistics);
+    let mut g = c.benchmark_group("response");
+    g.sample_size(10);
+    g.bench_function("8-link chain 10 s, Tsit45", |b| {
+        b.iter(|| simulate(black_box(&chain), &[], q0, [0.0; 8], &o).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, right_hand_side, bench, pendulum);
 criterion_main!(benches);

@@ -505,3 +505,95 @@ fn draw_mode_shapes<DB: DrawingBackend>(
     }
     Ok(())
 }
+
+/// Histograms, one panel per sample (a population's natural frequencies, one panel per mode),
+/// in a grid; each panel marks its median.
+pub fn histograms(
+    format: Format,
+    title: &str,
+    x_desc: &str,
+    panels: &[(String, Vec<f64>)],
+) -> Result<Vec<u8>, PlotError> {
+    render!(format, draw_histograms(title, x_desc, panels))
+}
+
+fn draw_histograms<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    x_desc: &str,
+    panels: &[(String, Vec<f64>)],
+) -> Result<(), PlotError> {
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 18)).map_err(err)?;
+    let cols = (panels.len() as f64).sqrt().ceil().max(1.0) as usize;
+    let rows = panels.len().div_ceil(cols).max(1);
+    let readable = |v: f64| {
+        if (1e-3..1e6).contains(&v.abs()) {
+            format!("{v:.4}")
+        } else {
+            format!("{v:.4e}")
+        }
+    };
+    for (k, (area, (label, values))) in root
+        .split_evenly((rows, cols))
+        .iter()
+        .zip(panels)
+        .enumerate()
+    {
+        let mut finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
+        finite.sort_by(f64::total_cmp);
+        let median = finite.get(finite.len() / 2).copied();
+        let (mut lo, mut hi) = range(finite.iter().copied());
+        // A sample that varies by less than 1e-7 of itself (rounding, or a coupling too weak to
+        // matter) is drawn as one bar and said so: a histogram of such noise would look like a
+        // distribution.
+        let mut caption = label.clone();
+        if let (Some(m), Some(a), Some(b)) = (median, finite.first(), finite.last())
+            && b - a <= 1e-7 * m.abs()
+        {
+            finite.iter_mut().for_each(|v| *v = m);
+            (lo, hi) = (m - 0.01 * m.abs().max(1e-12), m + 0.01 * m.abs().max(1e-12));
+            caption = format!("{label}: {} for all", readable(m));
+        }
+        // Square-root rule, between 10 and 60 bins.
+        let bins = ((finite.len() as f64).sqrt() as usize).clamp(10, 60);
+        let width = (hi - lo) / bins as f64;
+        let mut counts = vec![0usize; bins];
+        for v in &finite {
+            let b = (((v - lo) / width) as usize).min(bins - 1);
+            counts[b] += 1;
+        }
+        let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.1;
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 14))
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(45)
+            .build_cartesian_2d(lo..hi, 0.0..top)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_labels(4)
+            .y_labels(4)
+            .x_desc(x_desc)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(err)?;
+        let color = COLORS[k % COLORS.len()];
+        chart
+            .draw_series(counts.iter().enumerate().map(|(b, &c)| {
+                let x = lo + b as f64 * width;
+                Rectangle::new([(x, 0.0), (x + width, c as f64)], color.mix(0.7).filled())
+            }))
+            .map_err(err)?;
+        if let Some(median) = median {
+            chart
+                .draw_series(LineSeries::new(
+                    [(median, 0.0), (median, top)],
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(err)?;
+        }
+    }
+    Ok(())
+}

@@ -1256,3 +1256,91 @@ fn outputs_accelerations_and_units() {
     let ratio = w["magnitude"][0].as_f64().unwrap() / plain["magnitude"][0].as_f64().unwrap();
     assert!((ratio - biovib_core::analysis::Weighting::Wk.magnitude(5.0)).abs() < 1e-12);
 }
+
+#[test]
+fn population_command() {
+    let args = [
+        "population",
+        "hand-arm-8dof",
+        "--vary",
+        "k_16=normal(41220,4000)",
+        "--vary",
+        "m_16 = lognormal(1.58, 0.1)",
+        "--samples",
+        "300",
+        "--seed",
+        "9",
+    ];
+    let v = json(&[&args[..], &["--format", "json"]].concat());
+    assert_eq!(v["subjects"], 300);
+    assert_eq!(v["failed"], 0);
+    assert_eq!(v["varied"][0]["unit"], "N/m");
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 8);
+    // The nominal first frequency lies within the population's 5–95 % range, and the
+    // percentiles ascend.
+    let f1 = &modes[0]["frequency_hz"]["percentiles"];
+    let (p5, p50, p95) = (
+        f1["5"].as_f64().unwrap(),
+        f1["50"].as_f64().unwrap(),
+        f1["95"].as_f64().unwrap(),
+    );
+    let nominal = modes[0]["nominal_hz"].as_f64().unwrap();
+    assert!(p5 < p50 && p50 < p95 && p5 < nominal && nominal < p95);
+    let drawn = &v["varied"][0]["drawn"];
+    assert!((drawn["mean"].as_f64().unwrap() - 41220.0).abs() < 4.0 * 4000.0 / 300f64.sqrt());
+    // CSV: one row per subject, the same on one thread and on two.
+    let csv = |threads: &str| {
+        let out = biovib(&[&args[..], &["--format", "csv", "--threads", threads]].concat());
+        assert!(out.status.success());
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let one = csv("1");
+    assert_eq!(one.lines().count(), 301);
+    assert!(one.starts_with("subject,k_16,m_16,f1_hz,"));
+    assert_eq!(one, csv("2"));
+    // Histograms.
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("pop.svg");
+    let out = biovib(&[&args[..], &["--plot", svg.to_str().unwrap()]].concat());
+    assert!(out.status.success());
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("300 subjects, seed 9") && text.contains("p95"));
+    // Bad requests.
+    let base = ["population", "hand-arm-8dof"];
+    for (extra, needle) in [
+        (&["--vary", "k_16=normal(1)"][..], "not a distribution"),
+        (&["--vary", "k_16"][..], "NAME=DISTRIBUTION"),
+        (&["--vary", "k_16=normal(1,-1)"][..], "standard deviation"),
+        (&["--vary", "kk=uniform(1,2)"][..], "unknown parameter 'kk'"),
+        (
+            &["--vary", "k_1=uniform(1,2)", "--vary", "k_1=uniform(1,2)"][..],
+            "varied twice",
+        ),
+        (
+            &["--vary", "k_1=uniform(1,2)", "--samples", "0"][..],
+            "--samples",
+        ),
+        (
+            &["--vary", "k_1=uniform(1,2)", "--percentiles", "5,120"][..],
+            "percentage",
+        ),
+        (
+            &["--vary", "k_1=uniform(1,2)", "--threads", "0"][..],
+            "--threads",
+        ),
+        (&[][..], "--vary"),
+    ] {
+        expect_usage(&[&base[..], extra].concat(), needle);
+    }
+    // A model without freedom fails with one line.
+    let out = biovib(&[
+        "population",
+        "elbow-2dof-rigid",
+        "--vary",
+        "m2=uniform(1,2)",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no vibration modes"));
+}

@@ -210,7 +210,8 @@ fn frequency_responses_peak_at_the_modes() {
     }
 }
 
-/// The modal superposition (C zero or proportional) against the direct solve of the dynamic
+/// The modal superposition (real modes for C zero or proportional, complex modes of the
+/// first-order system for the other damped models) against the direct solve of the dynamic
 /// stiffness, for every response of every unconstrained seed model, over a wide sweep and at
 /// 0.01 % on either side of each resonance: ≤ 1e-10 relative at every frequency. (Closer to an
 /// undamped resonance neither method is that accurate: the response's condition grows as

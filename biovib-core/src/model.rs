@@ -379,6 +379,27 @@ pub fn solve_spd<const N: usize>(
     Ok(chol.solve(&f))
 }
 
+/// `M⁻¹ f` for a diagonal M (its off-diagonal entries are not read), with the checks of
+/// [`solve_spd`].
+pub fn solve_diagonal<const N: usize>(
+    m: &SMatrix<f64, N, N>,
+    mut f: SVector<f64, N>,
+    t: f64,
+) -> Result<SVector<f64, N>, ModelError> {
+    if let Some(index) = f.iter().position(|v| !v.is_finite()) {
+        return Err(ModelError::NonFiniteForcing { t, index });
+    }
+    for i in 0..N {
+        let d = m[(i, i)];
+        // `!(d > 0)` also catches NaN.
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(ModelError::MassNotPositiveDefinite { t });
+        }
+        f[i] /= d;
+    }
+    Ok(f)
+}
+
 /// What the form of a model's equations lets an analysis assume, read off its derived
 /// equations at compile time.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
@@ -593,13 +614,18 @@ pub trait Lagrangian<const N: usize, const NU: usize>:
         out.check(N, NU)
     }
 
-    /// Accelerations q̈: `M⁻¹ f` by Cholesky, or for a model with constraints or massless
-    /// coordinates the solution of the full equations (see
+    /// Accelerations q̈: `M⁻¹ f` (a division by the diagonal when the derived M is diagonal,
+    /// by Cholesky otherwise), or for a model with constraints or massless coordinates the
+    /// solution of the full equations (see
     /// [`analysis::accelerations`](crate::analysis::accelerations)).
     fn accelerations(&self, s: &State<N, NU>) -> Result<SVector<f64, N>, ModelError> {
         if Self::CONSTRAINT_COUNT == 0 && Self::MASSLESS.is_empty() {
             let (m, f) = self.mass_and_forcing(s);
-            return solve_spd(m, f, s.t);
+            return if Self::STRUCTURE.diagonal_mass {
+                solve_diagonal(&m, f, s.t)
+            } else {
+                solve_spd(m, f, s.t)
+            };
         }
         let dynamic = crate::analysis::Erased::new(self.clone());
         let a = crate::analysis::accelerations(&dynamic, &dynamic_state(s))?;

@@ -25,6 +25,7 @@ mod list;
 mod modes;
 mod new;
 mod params;
+mod population;
 mod progress;
 mod report;
 mod simulate;
@@ -122,6 +123,9 @@ enum Command {
     /// Static equilibria along one parameter: coordinates, constraint forces, outputs and
     /// natural frequencies at each value (a knee's passive flexion).
     Sweep(sweep::SweepArgs),
+    /// Natural frequencies of many subjects whose parameters are drawn from distributions
+    /// (inter-subject variability), in parallel: statistics, percentiles, histograms.
+    Population(population::PopulationArgs),
     /// A frequency weighting of ISO 2631-1 (whole body) or ISO 5349-1 (hand-arm), tabulated.
     Weighting(weighting::WeightingArgs),
     /// Weighted r.m.s., MTVV, VDV, crest factor, A(8) and the EU Directive's action and limit
@@ -285,6 +289,7 @@ pub fn run(
         Command::Simulate(a) => a.run(ctx, out),
         Command::Eval(a) => a.run(ctx, out),
         Command::Sweep(a) => a.run(ctx, out),
+        Command::Population(a) => a.run(ctx, out),
         Command::Weighting(a) => a.run(ctx, out),
         Command::Exposure(a) => a.run(ctx, out),
     }

@@ -154,11 +154,12 @@ pub fn sweep(from: f64, to: f64, points: usize, log: bool) -> Result<Vec<f64>, F
 /// Works on preallocated storage so that a sweep allocates nothing per frequency.
 fn solve_in_place(a: &mut DMatrix<Complex<f64>>, b: &mut DVector<Complex<f64>>) -> bool {
     let n = a.nrows();
-    let scale = a.iter().fold(0.0f64, |s, z| s.max(z.norm()));
+    // Sizes by |re| + |im| (LAPACK's cabs1): within √2 of the modulus, without a hypot.
+    let scale = a.iter().fold(0.0f64, |s, z| s.max(z.l1_norm()));
     for col in 0..n {
-        let (mut pivot, mut best) = (col, a[(col, col)].norm());
+        let (mut pivot, mut best) = (col, a[(col, col)].l1_norm());
         for r in col + 1..n {
-            let v = a[(r, col)].norm();
+            let v = a[(r, col)].l1_norm();
             if v > best {
                 (pivot, best) = (r, v);
             }
@@ -171,9 +172,9 @@ fn solve_in_place(a: &mut DMatrix<Complex<f64>>, b: &mut DVector<Complex<f64>>) 
             a.swap_rows(col, pivot);
             b.swap_rows(col, pivot);
         }
-        let d = a[(col, col)];
+        let inverse = a[(col, col)].inv();
         for r in col + 1..n {
-            let factor = a[(r, col)] / d;
+            let factor = a[(r, col)] * inverse;
             if factor == Complex::new(0.0, 0.0) {
                 continue;
             }
@@ -197,11 +198,20 @@ fn solve_in_place(a: &mut DMatrix<Complex<f64>>, b: &mut DVector<Complex<f64>>) 
 
 /// The response to input `input` at the frequencies `freq_hz`.
 ///
-/// When the model has no constraints, a positive definite M and a damping the undamped modes
-/// diagonalise (C zero or proportional), the response is the modal superposition
-/// `X = Σ_r φ_r φ_rᵀ b(ω) / (ω_r² − ω² + iω c_r)` — one symmetric eigenproblem, then O(N) per
-/// frequency; otherwise (or with few frequencies) the dynamic stiffness is solved at each
-/// frequency ([`frequency_response_direct`], also the oracle the modal path is tested against).
+/// Without constraints and with a positive definite M the response is a sum over modes,
+/// `X = Σ_r s_r β_r(ω) / d_r(ω)`, after one eigenproblem and O(N) per frequency:
+///
+/// - C zero or proportional (the undamped modes diagonalise it): the real modes of
+///   `(M, K)`, `s_r = φ_r`, `β_r = φ_rᵀ b(ω)`, `d_r = ω_r² − ω² + iω c_r`;
+/// - any other damping: the complex modes of the first-order system
+///   `A = [[0, I], [−M⁻¹K, −M⁻¹C]] = V Λ V⁻¹` (balanced first), `s_r` the q-rows of `v_r`,
+///   `β_r = (V⁻¹ [0; M⁻¹ b(ω)])_r`, `d_r = iω − λ_r`.
+///
+/// Where the modal terms cancel (far above the modes, at a coordinate the input reaches
+/// through others) a frequency is solved directly instead, as is every frequency of a model
+/// with constraints, a singular M, an ill-conditioned eigenbasis or fewer frequencies than
+/// coordinates. [`frequency_response_direct`] solves the dynamic stiffness at every frequency:
+/// the general path, and the oracle the modal paths are tested against.
 pub fn frequency_response(
     lin: &LinearSystem,
     input: usize,
@@ -210,7 +220,7 @@ pub fn frequency_response(
 ) -> Result<FrequencyResponse, FrfError> {
     check_request(lin, input, response, freq_hz)?;
     if freq_hz.len() >= lin.m.nrows().max(4)
-        && let Some(modal) = ModalBasis::of(lin)
+        && let Some(modal) = ModalBasis::of(lin, input)
     {
         return modal.response(lin, input, response, freq_hz);
     }
@@ -218,42 +228,102 @@ pub fn frequency_response(
 }
 
 /// Largest ratio of the modal terms' summed sizes to their sum that the modal superposition
-/// accepts (each term is exact to a few units of rounding: 1e3 keeps the sum within ≈ 1e-12).
+/// accepts for real modes (each term is exact to a few units of rounding: 1e3 keeps the sum
+/// within ≈ 1e-12); complex modes carry the eigenbasis' condition number κ as well, and
+/// accept a ratio of 1e4 / κ.
 const CANCELLATION_LIMIT: f64 = 1e3;
 
-/// The undamped modes of an unconstrained linearisation whose damping they diagonalise.
+/// Largest condition number of a complex eigenbasis used for a frequency response.
+const MAX_MODAL_CONDITION: f64 = 1e3;
+
+/// The modes of an unconstrained linearisation, as the terms of a frequency response.
 struct ModalBasis {
-    /// ω_r², rad²/s².
-    omega2: Vec<f64>,
-    /// Modal damping φ_rᵀ C φ_r, 1/s.
-    damping: Vec<f64>,
-    /// Mass-normalised shapes, one column per mode.
-    shapes: DMatrix<f64>,
+    /// The denominators' form.
+    poles: Poles,
+    /// The q-part of each mode, one column per mode.
+    shapes: DMatrix<Complex<f64>>,
+    /// Each mode's participation of the input columns `b_u`, `b_u̇`, `b_ü`.
+    participation: [Vec<Complex<f64>>; 3],
+    /// The cancellation ratio above which a frequency is solved directly.
+    limit: f64,
+}
+
+/// The modal denominators `d_r(ω)`.
+enum Poles {
+    /// `ω_r² − ω² + iω c_r` with `(ω_r², c_r)`, real modes.
+    Real(Vec<(f64, f64)>),
+    /// `iω − λ_r`, complex modes.
+    Complex(Vec<Complex<f64>>),
 }
 
 impl ModalBasis {
-    /// `None` when the modal path does not apply: constraints, M not positive definite, K
-    /// indefinite, or a damping that couples the modes (off-diagonal φᵀCφ above 1e-13 of C).
-    fn of(lin: &LinearSystem) -> Option<ModalBasis> {
+    /// `None` when no modal path applies: constraints, M not positive definite, K
+    /// indefinite, an eigenbasis that is ill-conditioned or fails its check.
+    fn of(lin: &LinearSystem, input: usize) -> Option<ModalBasis> {
         if lin.constraint_count() > 0 || lin.m.nrows() == 0 {
             return None;
         }
-        let modes = super::modes::undamped_modes(&lin.m, &lin.k).ok()?;
-        let phi = modes.shapes;
-        let modal_c = phi.transpose() * &lin.c * &phi;
-        let n = phi.ncols();
-        let c_scale = lin.c.amax();
-        for i in 0..n {
-            for j in 0..n {
-                if i != j && modal_c[(i, j)].abs() > 1e-13 * c_scale {
-                    return None;
-                }
+        let columns = |phi: &DMatrix<f64>| -> [Vec<Complex<f64>>; 3] {
+            [&lin.b_u, &lin.b_ud, &lin.b_udd].map(|b| {
+                (0..phi.ncols())
+                    .map(|r| Complex::from(phi.column(r).dot(&b.column(input))))
+                    .collect()
+            })
+        };
+        if let Ok(modes) = super::modes::undamped_modes(&lin.m, &lin.k) {
+            let phi = modes.shapes;
+            let modal_c = phi.transpose() * &lin.c * &phi;
+            let n = phi.ncols();
+            let c_scale = lin.c.amax();
+            let diagonal =
+                (0..n).all(|i| (0..n).all(|j| i == j || modal_c[(i, j)].abs() <= 1e-13 * c_scale));
+            if diagonal {
+                return Some(ModalBasis {
+                    poles: Poles::Real(
+                        modes
+                            .omega
+                            .iter()
+                            .zip(modal_c.diagonal().iter())
+                            .map(|(w, c)| (w * w, *c))
+                            .collect(),
+                    ),
+                    participation: columns(&phi),
+                    shapes: phi.map(Complex::from),
+                    limit: CANCELLATION_LIMIT,
+                });
             }
         }
+        Self::complex(lin, input)
+    }
+
+    /// The complex modes of the first-order form.
+    fn complex(lin: &LinearSystem, input: usize) -> Option<ModalBasis> {
+        use super::eigenbasis::{Modal, balance};
+        use super::state_space::first_order_form;
+        let n = lin.m.nrows();
+        if !super::state_space::massless_rows(&lin.m).is_empty() {
+            return None;
+        }
+        let b = DMatrix::from_columns(&[
+            lin.b_u.column(input),
+            lin.b_ud.column(input),
+            lin.b_udd.column(input),
+        ]);
+        let form = first_order_form(lin, &b).ok()?;
+        if form.a.iter().chain(form.g.iter()).any(|v| !v.is_finite()) {
+            return None;
+        }
+        // In balanced coordinates x̃ = D⁻¹x the slow modes' eigenvalues keep their digits.
+        let (a, d) = balance(&form.a);
+        let modal = Modal::new(&a, MAX_MODAL_CONDITION)?;
+        let g = DMatrix::from_fn(2 * n, 3, |i, j| Complex::from(form.g[(i, j)] / d[i]));
+        let p = &modal.v_inv * g;
+        let shapes = DMatrix::from_fn(n, 2 * n, |i, r| modal.v[(i, r)] * d[i]);
         Some(ModalBasis {
-            omega2: modes.omega.iter().map(|w| w * w).collect(),
-            damping: (0..n).map(|r| modal_c[(r, r)]).collect(),
-            shapes: phi,
+            poles: Poles::Complex(modal.lambda.clone()),
+            shapes,
+            participation: [0, 1, 2].map(|j| p.column(j).iter().copied().collect()),
+            limit: 10.0 * CANCELLATION_LIMIT / modal.condition.max(1.0),
         })
     }
 
@@ -266,24 +336,17 @@ impl ModalBasis {
     ) -> Result<FrequencyResponse, FrfError> {
         let c = |re: f64, im: f64| Complex::new(re, im);
         let phi = &self.shapes;
-        let modes = self.omega2.len();
-        // The input's modal forces: Φᵀ B_u, Φᵀ B_u̇, Φᵀ B_ü.
-        let project = |b: &DMatrix<f64>| -> Vec<f64> {
-            (0..modes)
-                .map(|r| (0..phi.nrows()).map(|i| phi[(i, r)] * b[(i, input)]).sum())
-                .collect()
-        };
-        let (p0, p1, p2) = (project(&lin.b_u), project(&lin.b_ud), project(&lin.b_udd));
+        let (n, modes) = phi.shape();
+        let [p0, p1, p2] = &self.participation;
         // The response's row in modal coordinates, as rows multiplying 1, iω and −ω².
-        let n = phi.nrows();
-        let row = |weights: &dyn Fn(usize) -> f64| -> Vec<f64> {
+        let row = |weights: &dyn Fn(usize) -> f64| -> Vec<Complex<f64>> {
             (0..modes)
-                .map(|r| (0..n).map(|j| weights(j) * phi[(j, r)]).sum())
+                .map(|r| (0..n).map(|j| phi[(j, r)] * weights(j)).sum())
                 .collect()
         };
-        let zero = vec![0.0; modes];
+        let zero = vec![c(0.0, 0.0); modes];
         let k = input;
-        let (r0, r1, r2, direct): (Vec<f64>, Vec<f64>, Vec<f64>, [f64; 3]) = match response {
+        let (r0, r1, r2, direct) = match response {
             Response::Transmissibility(j) => {
                 (row(&|i| f64::from(i == *j)), zero.clone(), zero, [0.0; 3])
             }
@@ -308,22 +371,27 @@ impl ModalBasis {
         let mut cancelled = Vec::new();
         for &f in freq_hz {
             let w = TAU * f;
-            let mut value = c(direct[0] - w * w * direct[2], w * direct[1]);
-            // The sum of the terms' sizes: where the terms cancel (far above the modes, at a
-            // coordinate the input does not reach directly) the sum keeps fewer digits than the
-            // terms, and this frequency is solved directly instead.
-            let mut size = value.norm();
+            let (iw, w2) = (c(0.0, w), -w * w);
+            let mut value = c(direct[0] + w2 * direct[2], w * direct[1]);
+            // The sum of the terms' sizes: where the terms cancel the sum keeps fewer digits
+            // than the terms, and this frequency is solved directly instead. Sizes by
+            // |re| + |im|, within √2 of the modulus (the limit has room for it).
+            let mut size = value.l1_norm();
             for r in 0..modes {
-                let denominator = c(self.omega2[r] - w * w, w * self.damping[r]);
-                if denominator.norm() == 0.0 {
+                let denominator = match &self.poles {
+                    Poles::Real(p) => c(p[r].0 + w2, w * p[r].1),
+                    Poles::Complex(l) => iw - l[r],
+                };
+                if denominator == c(0.0, 0.0) {
                     return Err(FrfError::Singular { freq_hz: f });
                 }
-                let eta = c(p0[r] - w * w * p2[r], w * p1[r]) / denominator;
-                let term = c(r0[r] - w * w * r2[r], w * r1[r]) * eta;
-                size += term.norm();
+                let beta = p0[r] + iw * p1[r] + p2[r] * w2;
+                let rho = r0[r] + iw * r1[r] + r2[r] * w2;
+                let term = rho * beta / denominator;
+                size += term.l1_norm();
                 value += term;
             }
-            if size > CANCELLATION_LIMIT * value.norm() {
+            if size > self.limit * value.l1_norm() {
                 cancelled.push(values.len());
                 values.push(value);
                 continue;
@@ -419,7 +487,7 @@ fn solve_direct(
         for i in 0..n {
             for j in 0..n {
                 a[(i, j)] = c(lin.k[(i, j)] - w * w * lin.m[(i, j)], w * lin.c[(i, j)]);
-                scale = scale.max(a[(i, j)].norm());
+                scale = scale.max(a[(i, j)].l1_norm());
             }
             x[i] = c(
                 lin.b_u[(i, input)] - w * w * lin.b_udd[(i, input)],
@@ -531,7 +599,7 @@ mod tests {
     }
 
     #[test]
-    fn the_modal_path_applies_to_proportional_damping_only_and_agrees() {
+    fn real_modes_for_proportional_damping_complex_modes_otherwise_and_both_agree() {
         let undamped = chain(DMatrix::zeros(2, 2));
         let rayleigh = {
             let l = chain(DMatrix::zeros(2, 2));
@@ -539,12 +607,15 @@ mod tests {
         };
         // A damper at the upper mass alone couples the modes.
         let coupled = chain(DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 0.0, 40.0]));
-        assert!(ModalBasis::of(&undamped).is_some());
-        assert!(ModalBasis::of(&rayleigh).is_some());
-        assert!(ModalBasis::of(&coupled).is_none());
+        let real = |l: &LinearSystem| {
+            ModalBasis::of(l, 0).is_some_and(|m| matches!(m.poles, Poles::Real(_)))
+        };
+        assert!(real(&undamped) && real(&rayleigh) && !real(&coupled));
+        // The coupled damping takes the complex modes.
+        assert!(ModalBasis::of(&coupled, 0).is_some());
         let f = sweep(0.5, 50.0, 60, true).unwrap();
-        for lin in [&undamped, &rayleigh] {
-            let modal = ModalBasis::of(lin)
+        for lin in [&undamped, &rayleigh, &coupled] {
+            let modal = ModalBasis::of(lin, 0)
                 .unwrap()
                 .response(lin, 0, &Response::Transmissibility(1), &f)
                 .unwrap();

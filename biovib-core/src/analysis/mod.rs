@@ -11,17 +11,21 @@
 //!   [`LinearSystem`](crate::model::LinearSystem).
 //! - [`equilibrium_path`]: equilibria, constraint forces, outputs and modes along a parameter.
 //! - [`LigamentLaw`]: the ligament force–elongation law (published and the seed's printed form).
+//! - [`population`]: natural frequencies of many subjects with parameters drawn from
+//!   distributions, in parallel and reproducibly.
 //! - [`Signal`]: sines, sweeps, sampled inputs, with consistent u, u̇, ü.
 //! - [`simulate_into`] / [`simulate`]: time histories, streamed sample by sample, by exact
 //!   stepping for linear models or adaptive integration (feature `ode`).
 
 mod constraints;
 mod dynamic;
+mod eigenbasis;
 mod equilibrium;
 mod exposure;
 mod frf;
 mod ligament;
 mod modes;
+mod population;
 mod signals;
 #[cfg(feature = "ode")]
 mod simulate;
@@ -29,11 +33,13 @@ mod state_space;
 mod sweep;
 mod weighting;
 
+#[cfg(feature = "codegen")]
 pub(crate) use constraints::subtract_input_reactions;
 pub use constraints::{
     Accelerations, PROJECTION_STEPS, Projection, ProjectionError, accelerations,
     balancing_multipliers, linearize_with, null_space, project, rank,
 };
+#[cfg(feature = "codegen")]
 pub(crate) use dynamic::copy_out;
 pub use dynamic::{DynEvaluation, DynModel, DynState, Erased};
 pub use equilibrium::{EquilibriumError, MAX_ITERATIONS, static_equilibrium};
@@ -48,7 +54,11 @@ pub use frf::{
 pub use ligament::{LigamentLaw, TOE_STRAIN};
 pub use modes::{
     DampedMode, DampedModes, ModalError, Modes, condensed_undamped_modes, damped_modes,
-    undamped_modes,
+    natural_frequencies_of, undamped_modes, undamped_modes_of,
+};
+pub use population::{
+    Distribution, MAX_SUBJECTS, Population, PopulationError, SampleSummary, Variation, population,
+    summarize,
 };
 pub use signals::{Samples, Signal, SignalError, Sine};
 #[cfg(feature = "ode")]
@@ -133,6 +143,7 @@ pub fn modal_analysis_from(
 pub fn modes_of(lin: &LinearSystem, equilibrium: Vec<f64>) -> Result<ModalAnalysis, ModalError> {
     let k = lin.constraint_count();
     let n = lin.dof();
+    use std::borrow::Cow;
     let (m, c, stiffness, basis) = if k > 0 {
         let r = rank(&lin.phi_q);
         if r < k {
@@ -141,12 +152,17 @@ pub fn modes_of(lin: &LinearSystem, equilibrium: Vec<f64>) -> Result<ModalAnalys
         let z = null_space(&lin.phi_q);
         let reduce = |a: &nalgebra::DMatrix<f64>| {
             let x = z.transpose() * a * &z;
-            (&x + x.transpose()) * 0.5
+            Cow::Owned((&x + x.transpose()) * 0.5)
         };
-        let c = z.transpose() * &lin.c * &z;
+        let c = Cow::Owned(z.transpose() * &lin.c * &z);
         (reduce(&lin.m), c, reduce(&lin.k), Some(z))
     } else {
-        (lin.m.clone(), lin.c.clone(), lin.k.clone(), None)
+        (
+            Cow::Borrowed(&lin.m),
+            Cow::Borrowed(&lin.c),
+            Cow::Borrowed(&lin.k),
+            None,
+        )
     };
     let massless = massless_rows(&m);
     let mut undamped = if massless.is_empty() {

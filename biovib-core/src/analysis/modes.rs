@@ -11,7 +11,10 @@
 //! first-order form with z's velocities eliminated (see `state_space`), i.e. the finite
 //! eigenvalues of the singular problem.
 
-use nalgebra::{Cholesky, DMatrix, DVector};
+use nalgebra::allocator::Allocator;
+use nalgebra::{
+    Cholesky, DMatrix, DefaultAllocator, Dim, DimDiff, DimSub, OMatrix, OVector, SymmetricEigen, U1,
+};
 
 /// Why a modal analysis failed.
 #[derive(Clone, PartialEq, Debug, thiserror::Error)]
@@ -109,10 +112,25 @@ const ZERO_EIGENVALUE: f64 = 1e-10;
 
 /// Undamped modes of `K φ = ω² M φ`.
 pub fn undamped_modes(m: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<Modes, ModalError> {
-    let n = m.nrows();
-    if m.ncols() != n || k.shape() != (n, n) {
+    if m.ncols() != m.nrows() || k.shape() != m.shape() {
         return Err(ModalError::Shape);
     }
+    undamped_modes_of(m, k)
+}
+
+/// Undamped modes of `K φ = ω² M φ` for matrices of any dimension type: static sizes
+/// (`SMatrix<f64, N, N>`, what a compiled model's linearisation gives) keep the whole
+/// eigenproblem on the stack. A diagonal M (every off-diagonal entry zero) is scaled by
+/// `M^{-1/2}` instead of factored.
+pub fn undamped_modes_of<D>(
+    m: &OMatrix<f64, D, D>,
+    k: &OMatrix<f64, D, D>,
+) -> Result<Modes, ModalError>
+where
+    D: DimSub<U1>,
+    DefaultAllocator: Allocator<D, D> + Allocator<D> + Allocator<DimDiff<D, U1>>,
+{
+    let n = m.nrows();
     if n == 0 {
         return Ok(Modes {
             omega: Vec::new(),
@@ -120,6 +138,69 @@ pub fn undamped_modes(m: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<Modes, Modal
             shapes: DMatrix::zeros(0, 0),
         });
     }
+    let (whitening, a) = standard_form(m, k)?;
+    let eig = SymmetricEigen::new(a);
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    let (rows, cols) = m.shape_generic();
+    let mut shapes = OMatrix::<f64, D, D>::zeros_generic(rows, cols);
+    let mut omega = Vec::with_capacity(n);
+    for (col, &i) in order.iter().enumerate() {
+        omega.push(eig.eigenvalues[i]);
+        shapes.set_column(col, &eig.eigenvectors.column(i));
+    }
+    stable_frequencies(&mut omega)?;
+    whitening.restore(&mut shapes)?;
+    for mut phi in shapes.column_iter_mut() {
+        let largest = phi
+            .iter()
+            .copied()
+            .fold(0.0f64, |b, x| if x.abs() > b.abs() { x } else { b });
+        if largest < 0.0 {
+            phi.neg_mut();
+        }
+    }
+    let freq_hz = omega.iter().map(|w| w / std::f64::consts::TAU).collect();
+    Ok(Modes {
+        omega,
+        freq_hz,
+        shapes: DMatrix::from_column_slice(n, n, shapes.as_slice()),
+    })
+}
+
+/// The natural angular frequencies ω (rad/s, ascending) of `K φ = ω² M φ` without the mode
+/// shapes: the eigenvalues alone, which cost about a third of the full decomposition (what a
+/// population study needs). Same checks and errors as [`undamped_modes_of`].
+pub fn natural_frequencies_of<D>(
+    m: &OMatrix<f64, D, D>,
+    k: &OMatrix<f64, D, D>,
+) -> Result<Vec<f64>, ModalError>
+where
+    D: DimSub<U1>,
+    DefaultAllocator: Allocator<D, D> + Allocator<D> + Allocator<DimDiff<D, U1>>,
+{
+    if m.nrows() == 0 {
+        return Ok(Vec::new());
+    }
+    let (_, a) = standard_form(m, k)?;
+    let mut omega: Vec<f64> = a.symmetric_eigenvalues().iter().copied().collect();
+    omega.sort_by(f64::total_cmp);
+    stable_frequencies(&mut omega)?;
+    Ok(omega)
+}
+
+/// The change of coordinates and the standard problem's matrix.
+type StandardForm<D> = (Whitening<D>, OMatrix<f64, D, D>);
+
+/// The checks of an undamped eigenproblem and its standard form `W⁻¹ K W⁻ᵀ` (symmetric).
+fn standard_form<D>(
+    m: &OMatrix<f64, D, D>,
+    k: &OMatrix<f64, D, D>,
+) -> Result<StandardForm<D>, ModalError>
+where
+    D: Dim,
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
     if m.iter().any(|v| !v.is_finite()) {
         return Err(ModalError::MassNotPositiveDefinite);
     }
@@ -127,60 +208,120 @@ pub fn undamped_modes(m: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<Modes, Modal
         return Err(ModalError::NotFinite);
     }
     for (name, x) in [("mass", m), ("stiffness", k)] {
-        let asym = (x - x.transpose()).amax() / x.amax().max(f64::MIN_POSITIVE);
+        let asym = asymmetry(x);
         if asym > 1e-9 {
             return Err(ModalError::NotSymmetric(name, asym));
         }
     }
-    let chol = Cholesky::new(m.clone()).ok_or(ModalError::MassNotPositiveDefinite)?;
-    let l = chol.l();
-    // A = L⁻¹ K L⁻ᵀ, by two triangular solves.
-    let x = l
-        .solve_lower_triangular(k)
-        .ok_or(ModalError::MassNotPositiveDefinite)?;
-    let a = l
-        .solve_lower_triangular(&x.transpose())
-        .ok_or(ModalError::MassNotPositiveDefinite)?;
-    let a = (&a + a.transpose()) * 0.5;
+    let whitening = Whitening::of(m)?;
+    let mut a = whitening.apply(k)?;
+    a.fill_upper_triangle_with_lower_triangle();
     // An eigen-solver fed a non-finite matrix never converges: stop here instead.
     if a.iter().any(|v| !v.is_finite()) {
         return Err(ModalError::Overflow);
     }
-    let eig = a.symmetric_eigen();
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
-    let scale = eig.eigenvalues.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-    let mut omega = Vec::with_capacity(n);
-    let mut shapes = DMatrix::zeros(n, n);
-    let lt = l.transpose();
-    for (col, &i) in order.iter().enumerate() {
-        let lambda = eig.eigenvalues[i];
-        if lambda < -ZERO_EIGENVALUE * scale.max(1.0) {
+    Ok((whitening, a))
+}
+
+/// Ascending eigenvalues ω² turned into ω in place; a negative one beyond rounding (relative
+/// to the largest) is an unstable direction.
+fn stable_frequencies(omega_squared: &mut [f64]) -> Result<(), ModalError> {
+    let scale = omega_squared.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    for (i, w) in omega_squared.iter_mut().enumerate() {
+        if *w < -ZERO_EIGENVALUE * scale.max(1.0) {
             return Err(ModalError::Unstable {
-                mode: col + 1,
-                omega_squared: lambda,
+                mode: i + 1,
+                omega_squared: *w,
             });
         }
-        omega.push(lambda.max(0.0).sqrt());
-        let v = eig.eigenvectors.column(i).into_owned();
-        let mut phi: DVector<f64> = lt
-            .solve_upper_triangular(&v)
-            .ok_or(ModalError::MassNotPositiveDefinite)?;
-        let largest = phi
-            .iter()
-            .copied()
-            .fold(0.0f64, |b, x| if x.abs() > b.abs() { x } else { b });
-        if largest < 0.0 {
-            phi = -phi;
-        }
-        shapes.set_column(col, &phi);
+        *w = w.max(0.0).sqrt();
     }
-    let freq_hz = omega.iter().map(|w| w / std::f64::consts::TAU).collect();
-    Ok(Modes {
-        omega,
-        freq_hz,
-        shapes,
-    })
+    Ok(())
+}
+
+/// Largest `|xᵢⱼ − xⱼᵢ|` relative to the largest entry.
+fn asymmetry<D: Dim>(x: &OMatrix<f64, D, D>) -> f64
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    let n = x.nrows();
+    let mut worst = 0.0f64;
+    for j in 0..n {
+        for i in j + 1..n {
+            worst = worst.max((x[(i, j)] - x[(j, i)]).abs());
+        }
+    }
+    worst / x.amax().max(f64::MIN_POSITIVE)
+}
+
+/// The change of coordinates `v = Wᵀ φ` with `M = W Wᵀ` that turns `K φ = ω² M φ` into the
+/// standard problem `W⁻¹ K W⁻ᵀ v = ω² v`.
+enum Whitening<D: Dim>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    /// `W = diag(√mᵢ)`: stored as `1/√mᵢ`.
+    Diagonal(OVector<f64, D>),
+    /// `W = L`, the Cholesky factor.
+    Cholesky(OMatrix<f64, D, D>),
+}
+
+impl<D: Dim> Whitening<D>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    fn of(m: &OMatrix<f64, D, D>) -> Result<Self, ModalError> {
+        let n = m.nrows();
+        let diagonal = (0..n).all(|j| (0..n).all(|i| i == j || m[(i, j)] == 0.0));
+        if diagonal {
+            let d = m.map_diagonal(|v| v);
+            if d.iter().any(|&v| v <= 0.0 || !v.is_finite()) {
+                return Err(ModalError::MassNotPositiveDefinite);
+            }
+            Ok(Whitening::Diagonal(d.map(|v| 1.0 / v.sqrt())))
+        } else {
+            let chol = Cholesky::new(m.clone()).ok_or(ModalError::MassNotPositiveDefinite)?;
+            Ok(Whitening::Cholesky(chol.unpack()))
+        }
+    }
+
+    /// `W⁻¹ K W⁻ᵀ` (its lower triangle exact; the upper one to rounding).
+    fn apply(&self, k: &OMatrix<f64, D, D>) -> Result<OMatrix<f64, D, D>, ModalError> {
+        match self {
+            Whitening::Diagonal(s) => {
+                let (rows, cols) = k.shape_generic();
+                Ok(OMatrix::from_fn_generic(rows, cols, |i, j| {
+                    s[i] * k[(i, j)] * s[j]
+                }))
+            }
+            Whitening::Cholesky(l) => {
+                let x = l
+                    .solve_lower_triangular(k)
+                    .ok_or(ModalError::MassNotPositiveDefinite)?;
+                l.solve_lower_triangular(&x.transpose())
+                    .ok_or(ModalError::MassNotPositiveDefinite)
+            }
+        }
+    }
+
+    /// `φ = W⁻ᵀ v`, column by column of `shapes`, in place.
+    fn restore(&self, shapes: &mut OMatrix<f64, D, D>) -> Result<(), ModalError> {
+        match self {
+            Whitening::Diagonal(s) => {
+                for mut col in shapes.column_iter_mut() {
+                    col.component_mul_assign(s);
+                }
+                Ok(())
+            }
+            Whitening::Cholesky(l) => {
+                if l.tr_solve_lower_triangular_mut(shapes) {
+                    Ok(())
+                } else {
+                    Err(ModalError::MassNotPositiveDefinite)
+                }
+            }
+        }
+    }
 }
 
 /// Undamped modes with the coordinates `massless` condensed statically: the modes of
@@ -293,6 +434,41 @@ mod tests {
         assert!((mm - DMatrix::identity(2, 2)).norm() < 1e-14);
         // The in-phase mode first, both components positive.
         assert!(phi[(0, 0)] > 0.0 && phi[(1, 0)] > 0.0);
+    }
+
+    #[test]
+    fn diagonal_and_factored_paths_agree() {
+        // A diagonal M takes the scaling path; the same M with a vanishing coupling (1e-300)
+        // takes the Cholesky path: the modes must agree to rounding, in static and dynamic
+        // sizes, and the frequencies alone must equal the full decomposition's.
+        let m =
+            nalgebra::SMatrix::<f64, 3, 3>::from_diagonal(&nalgebra::Vector3::new(0.5, 2.0, 7.0));
+        let k = nalgebra::SMatrix::<f64, 3, 3>::new(
+            3.0e4, -1.0e4, 0.0, -1.0e4, 2.5e4, -1.5e4, 0.0, -1.5e4, 1.5e4,
+        );
+        let fast = undamped_modes_of(&m, &k).unwrap();
+        let mut coupled = DMatrix::from_column_slice(3, 3, m.as_slice());
+        coupled[(0, 1)] = 1e-300;
+        coupled[(1, 0)] = 1e-300;
+        let general =
+            undamped_modes(&coupled, &DMatrix::from_column_slice(3, 3, k.as_slice())).unwrap();
+        for (a, b) in fast.omega.iter().zip(&general.omega) {
+            assert!((a - b).abs() <= 1e-12 * b, "{a} vs {b}");
+        }
+        assert!((&fast.shapes - &general.shapes).amax() <= 1e-12 * general.shapes.amax());
+        let phi = &fast.shapes;
+        let md = DMatrix::from_column_slice(3, 3, m.as_slice());
+        assert!((phi.transpose() * &md * phi - DMatrix::identity(3, 3)).amax() < 1e-13);
+        let only = natural_frequencies_of(&m, &k).unwrap();
+        for (a, b) in only.iter().zip(&fast.omega) {
+            assert!((a - b).abs() <= 1e-12 * b, "{a} vs {b}");
+        }
+        let negative =
+            nalgebra::SMatrix::<f64, 3, 3>::from_diagonal(&nalgebra::Vector3::new(0.5, -2.0, 7.0));
+        assert_eq!(
+            undamped_modes_of(&negative, &k).unwrap_err(),
+            ModalError::MassNotPositiveDefinite
+        );
     }
 
     #[test]

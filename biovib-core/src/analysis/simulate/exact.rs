@@ -24,6 +24,7 @@ use nalgebra::{Complex, DMatrix, DVector};
 
 use super::{OutputTimes, SimulationError, Statistics};
 use crate::analysis::dynamic::{DynModel, DynState};
+use crate::analysis::eigenbasis::{Modal, balance};
 use crate::analysis::signals::Signal;
 use crate::model::ModelError;
 
@@ -32,75 +33,26 @@ type C64 = Complex<f64>;
 /// Largest ω·h of a step over a sweep (see the module documentation).
 const SWEEP_STEP: f64 = 0.04;
 
-/// The eigenbasis of a state matrix.
-pub(crate) struct Modal {
-    /// Eigenvalues λᵢ.
-    pub lambda: Vec<C64>,
-    /// Eigenvectors, one column each.
-    pub v: DMatrix<C64>,
-    /// V⁻¹.
-    pub v_inv: DMatrix<C64>,
-}
-
 /// Above this condition number of V the eigenbasis is not trusted (a defective or nearly
 /// defective state matrix, such as a free rigid-body mode).
 const MAX_CONDITION: f64 = 1e8;
-
-impl Modal {
-    /// The eigenbasis of `a`, or `None` when it is not well conditioned.
-    pub(crate) fn new(a: &DMatrix<f64>) -> Option<Modal> {
-        let n = a.nrows();
-        let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
-        let eig = faer::linalg::solvers::Eigen::new_from_real(fa.as_ref()).ok()?;
-        let (u, s) = (eig.U(), eig.S());
-        let v = DMatrix::from_fn(n, n, |i, j| {
-            let z = u[(i, j)];
-            C64::new(z.re, z.im)
-        });
-        let lambda: Vec<C64> = (0..n)
-            .map(|i| {
-                let z = s.column_vector()[i];
-                C64::new(z.re, z.im)
-            })
-            .collect();
-        let v_inv = v.clone().try_inverse()?;
-        let norm1 = |m: &DMatrix<C64>| {
-            (0..m.ncols())
-                .map(|j| m.column(j).iter().map(|z| z.norm()).sum::<f64>())
-                .fold(0.0, f64::max)
-        };
-        let condition = norm1(&v) * norm1(&v_inv);
-        if !condition.is_finite() || condition > MAX_CONDITION {
-            return None;
-        }
-        // Check the decomposition itself: A V = V Λ.
-        let av = a.map(|x| C64::new(x, 0.0)) * &v;
-        let scale = a.amax().max(f64::MIN_POSITIVE);
-        for j in 0..n {
-            for i in 0..n {
-                if (av[(i, j)] - v[(i, j)] * lambda[j]).norm() > 1e-9 * scale {
-                    return None;
-                }
-            }
-        }
-        Some(Modal { lambda, v, v_inv })
-    }
-}
 
 /// φ₀(z) … φ₆(z): φ₀ = eᶻ, φₖ(z) = Σⱼ zʲ/(j+k)!, so that `∫₀ʰ e^{λ(h−s)} sᵏ ds = k! h^{k+1}
 /// φ_{k+1}(λh)`.
 fn phis(z: C64) -> [C64; 7] {
     let mut p = [C64::new(0.0, 0.0); 7];
     if z.norm() < 1.0 {
-        // Taylor series: 30 terms are far below rounding for |z| < 1.
-        for (k, pk) in p.iter_mut().enumerate() {
-            let mut term = C64::new(1.0 / factorial(k), 0.0);
-            let mut sum = term;
-            for j in 1..30 {
-                term *= z / (j + k) as f64;
-                sum += term;
-            }
-            *pk = sum;
+        // φ₆ by its Taylor series (25 terms are far below rounding for |z| < 1), the others
+        // by the backward recurrence φₖ = 1/k! + z φₖ₊₁, which is stable for |z| < 1.
+        let mut term = C64::new(1.0 / factorial(6), 0.0);
+        let mut sum = term;
+        for j in 1..25 {
+            term *= z / (j + 6) as f64;
+            sum += term;
+        }
+        p[6] = sum;
+        for k in (0..6).rev() {
+            p[k] = z * p[k + 1] + 1.0 / factorial(k);
         }
     } else {
         p[0] = z.exp();
@@ -189,56 +141,6 @@ pub(crate) enum NotExact {
     Model(ModelError),
 }
 
-/// Diagonal scaling `d` (powers of two, so exact) that balances `a`: `D⁻¹ A D` has rows and
-/// columns of comparable norms (Parlett and Reinsch's algorithm, as LAPACK's `gebal`). A
-/// mechanical state matrix `[[0, I], [−M⁻¹K, −M⁻¹C]]` has entries from 1 to ω²ₘₐₓ; balanced,
-/// its entries are of the order of ωₘₐₓ, and the eigenvalues of its slow modes are computed
-/// to far better relative accuracy (absolute errors scale with the matrix's norm).
-pub(crate) fn balance(a: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
-    let n = a.nrows();
-    let mut b = a.clone();
-    let mut d = vec![1.0; n];
-    for _ in 0..100 {
-        let mut converged = true;
-        for i in 0..n {
-            let (mut c, mut r) = (0.0f64, 0.0f64);
-            for j in 0..n {
-                if j != i {
-                    c += b[(j, i)].abs();
-                    r += b[(i, j)].abs();
-                }
-            }
-            if c == 0.0 || r == 0.0 {
-                continue;
-            }
-            let total = c + r;
-            let mut f = 1.0;
-            while c < r / 2.0 {
-                c *= 2.0;
-                r /= 2.0;
-                f *= 2.0;
-            }
-            while c >= r * 2.0 {
-                c /= 2.0;
-                r *= 2.0;
-                f /= 2.0;
-            }
-            if c + r < 0.95 * total {
-                converged = false;
-                d[i] *= f;
-                for j in 0..n {
-                    b[(i, j)] /= f;
-                    b[(j, i)] *= f;
-                }
-            }
-        }
-        if converged {
-            break;
-        }
-    }
-    (b, d)
-}
-
 /// Steps a linear model exactly through the output times, passing each sample to `sink`.
 pub(crate) fn integrate(
     sys: &super::FirstOrder<'_>,
@@ -269,7 +171,7 @@ pub(crate) fn integrate(
     scale_rows(&mut g);
     let g0 = DVector::from_iterator(d.len(), ss.g0.iter().zip(&d).map(|(v, di)| v / di));
     let balanced = StateSpace { a, g, g0 };
-    let modal = Modal::new(&balanced.a).ok_or(NotExact::Defective)?;
+    let modal = Modal::new(&balanced.a, MAX_CONDITION).ok_or(NotExact::Defective)?;
     let y0: Vec<f64> = y0.iter().zip(&d).map(|(v, di)| v / di).collect();
     let mut unscaled = vec![0.0; d.len()];
     let mut to_model = |t: f64, y: &[f64]| {
@@ -355,9 +257,20 @@ fn run(
     .copied()
     .collect();
     let mut y = vec![0.0; n2];
+    // y = Re(V z) = Re V · Re z − Im V · Im z, with V split once into its parts (column-major,
+    // so that the inner loop runs down contiguous columns).
+    let v_re: Vec<f64> = modal.v.iter().map(|c| c.re).collect();
+    let v_im: Vec<f64> = modal.v.iter().map(|c| c.im).collect();
     let emit = |z: &[C64], y: &mut [f64]| {
-        for (i, yi) in y.iter_mut().enumerate() {
-            *yi = (0..n2).map(|j| modal.v[(i, j)] * z[j]).sum::<C64>().re;
+        y.fill(0.0);
+        for ((zj, re), im) in z
+            .iter()
+            .zip(v_re.chunks_exact(n2))
+            .zip(v_im.chunks_exact(n2))
+        {
+            for ((yi, a), b) in y.iter_mut().zip(re).zip(im) {
+                *yi += a * zj.re - b * zj.im;
+            }
         }
     };
     let output = |t: f64, y: &[f64], sink: &mut dyn FnMut(f64, &[f64]) -> std::io::Result<()>| {
@@ -373,11 +286,19 @@ fn run(
 
     let mut steps = 0usize;
     let mut next_knot = 0usize;
+    let nh = harmonics.len();
+    // Whether any forcing is stepped as a polynomial (sampled inputs, sweeps, a constant
+    // load); without, a step is one complex multiply-add per mode and harmonic.
+    let zero = C64::new(0.0, 0.0);
+    let polynomial_forcing = !polynomial.is_empty() || h0.iter().any(|c| *c != zero);
     let mut cached_h: Option<f64> = None;
-    let mut phi_cache = vec![[C64::new(0.0, 0.0); 7]; n2];
-    let mut integral_cache = vec![C64::new(0.0, 0.0); n2 * harmonics.len()];
-    let mut rotation = vec![C64::new(0.0, 0.0); harmonics.len()];
-    let mut d = vec![[C64::new(0.0, 0.0); 6]; n2];
+    // Per step length: e^{λh}, the kernels p!·h^{p+1}·φ_{p+1}(λh) of the powers s^p, and each
+    // harmonic's modal forcing times its integral over the step.
+    let mut decay = vec![zero; n2];
+    let mut kernels = vec![[zero; 6]; n2];
+    let mut weights = vec![zero; n2 * nh];
+    let mut rotation = vec![zero; nh];
+    let mut d = vec![[zero; 6]; n2];
     let mut t = times.get(0);
     for i in 1..times.len() {
         let target = times.get(i);
@@ -394,65 +315,75 @@ fn run(
             if h <= 0.0 {
                 break;
             }
-            // Polynomial coefficients of the modal forcing, per power of s.
-            for row in d.iter_mut() {
-                *row = [C64::new(0.0, 0.0); 6];
-            }
-            for (m, h0m) in d.iter_mut().zip(&h0) {
-                m[0] += *h0m;
-            }
-            for &k in &polynomial {
-                let start = inputs[k].eval(t);
-                let stop = inputs[k].eval(end);
-                let a = hermite(start, stop, h);
-                for (i, row) in d.iter_mut().enumerate() {
-                    let (hu, hud, hudd) = (
-                        h_modal[(i, k)],
-                        h_modal[(i, nu + k)],
-                        h_modal[(i, 2 * nu + k)],
-                    );
-                    for p in 0..6 {
-                        let mut c = hu * a[p];
-                        if p + 1 < 6 {
-                            c += hud * ((p + 1) as f64 * a[p + 1]);
-                        }
-                        if p + 2 < 6 {
-                            c += hudd * ((p + 2) as f64 * (p + 1) as f64 * a[p + 2]);
-                        }
-                        row[p] += c;
-                    }
-                }
-            }
             // The step's φ-functions and harmonic integrals depend on h only: computed once
-            // per step length (output steps are all alike but the last).
-            if cached_h != Some(h) {
+            // per step length (output steps are all alike but the last). Steps between
+            // equally spaced outputs differ by the rounding of t only (h is the difference of
+            // two output times): lengths within a few ulps of t count as equal, an error no
+            // larger than the one the time grid itself carries.
+            let ulps_of_t = 4.0 * f64::EPSILON * end.abs().max(t.abs());
+            if cached_h.is_none_or(|c| (c - h).abs() > ulps_of_t) {
                 for i in 0..n2 {
                     let lam = modal.lambda[i];
-                    phi_cache[i] = phis(lam * h);
+                    let ph = phis(lam * h);
+                    decay[i] = ph[0];
+                    let mut hk = h;
+                    for p in 0..6 {
+                        // Over a very long step h^{p+1} alone may overflow: such a power's
+                        // coefficient is then skipped where it is zero (below).
+                        kernels[i][p] = ph[p + 1] * (factorial(p) * hk);
+                        hk *= h;
+                    }
                     for (k, hm) in harmonics.iter().enumerate() {
-                        integral_cache[i * harmonics.len() + k] =
-                            harmonic_integral(lam, C64::new(0.0, hm.omega), h);
+                        weights[i * nh + k] =
+                            hm.forcing[i] * harmonic_integral(lam, C64::new(0.0, hm.omega), h);
                     }
                 }
                 cached_h = Some(h);
+            }
+            if polynomial_forcing {
+                // Polynomial coefficients of the modal forcing, per power of s.
+                for (row, h0m) in d.iter_mut().zip(&h0) {
+                    *row = [zero; 6];
+                    row[0] = *h0m;
+                }
+                for &k in &polynomial {
+                    let start = inputs[k].eval(t);
+                    let stop = inputs[k].eval(end);
+                    let a = hermite(start, stop, h);
+                    for (i, row) in d.iter_mut().enumerate() {
+                        let (hu, hud, hudd) = (
+                            h_modal[(i, k)],
+                            h_modal[(i, nu + k)],
+                            h_modal[(i, 2 * nu + k)],
+                        );
+                        for p in 0..6 {
+                            let mut c = hu * a[p];
+                            if p + 1 < 6 {
+                                c += hud * ((p + 1) as f64 * a[p + 1]);
+                            }
+                            if p + 2 < 6 {
+                                c += hudd * ((p + 2) as f64 * (p + 1) as f64 * a[p + 2]);
+                            }
+                            row[p] += c;
+                        }
+                    }
+                }
             }
             for (k, hm) in harmonics.iter().enumerate() {
                 rotation[k] = C64::from_polar(1.0, hm.omega * t);
             }
             for i in 0..n2 {
-                let ph = &phi_cache[i];
-                let mut zi = ph[0] * z[i];
-                let mut hk = h;
-                for (p, coefficient) in d[i].iter().enumerate() {
-                    // ∫₀ʰ e^{λ(h−s)} s^p ds = p! h^{p+1} φ_{p+1}(λh); absent powers are skipped
-                    // (over a very long step h^{p+1} alone overflows).
-                    if *coefficient != C64::new(0.0, 0.0) {
-                        zi += *coefficient * (factorial(p) * hk) * ph[p + 1];
+                let mut zi = decay[i] * z[i];
+                if polynomial_forcing {
+                    // ∫₀ʰ e^{λ(h−s)} s^p ds = p! h^{p+1} φ_{p+1}(λh); absent powers skipped.
+                    for (c, kernel) in d[i].iter().zip(&kernels[i]) {
+                        if *c != zero {
+                            zi += *c * *kernel;
+                        }
                     }
-                    hk *= h;
                 }
-                for (k, hm) in harmonics.iter().enumerate() {
-                    zi += hm.forcing[i] * rotation[k] * integral_cache[i * harmonics.len() + k];
+                for (w, r) in weights[i * nh..(i + 1) * nh].iter().zip(&rotation) {
+                    zi += *w * *r;
                 }
                 z[i] = zi;
             }

@@ -29,6 +29,50 @@ pub(crate) enum Shape {
     Constrained,
 }
 
+/// A constant mass matrix, factored once.
+enum MassFactor {
+    /// The reciprocals of a diagonal M's entries.
+    Diagonal(Vec<f64>),
+    /// `M = L Lᵀ`.
+    Cholesky(nalgebra::Cholesky<f64, nalgebra::Dyn>),
+}
+
+impl MassFactor {
+    /// The factor of M at `s` (a model whose M is constant: any state gives the same).
+    fn of(model: &dyn DynModel, s: &DynState) -> Result<MassFactor, ModelError> {
+        let n = model.dof();
+        let mut m = DMatrix::zeros(n, n);
+        let mut f = nalgebra::DVector::zeros(n);
+        model.mass_and_forcing(s, &mut m, &mut f)?;
+        let bad = ModelError::MassNotPositiveDefinite { t: s.t };
+        if m.iter().any(|v| !v.is_finite()) {
+            return Err(bad);
+        }
+        if model.structure().diagonal_mass {
+            let d = m.diagonal();
+            if d.iter().any(|&v| v <= 0.0) {
+                return Err(bad);
+            }
+            Ok(MassFactor::Diagonal(d.iter().map(|v| 1.0 / v).collect()))
+        } else {
+            nalgebra::Cholesky::new(m)
+                .map(MassFactor::Cholesky)
+                .ok_or(bad)
+        }
+    }
+
+    /// `x ← M⁻¹ x`.
+    fn solve(&self, x: &mut [f64]) {
+        match self {
+            MassFactor::Diagonal(inv) => x.iter_mut().zip(inv).for_each(|(v, d)| *v *= d),
+            MassFactor::Cholesky(chol) => {
+                let mut v = nalgebra::DVectorViewMut::from_slice(x, x.len());
+                chol.solve_mut(&mut v);
+            }
+        }
+    }
+}
+
 /// A model driven by one signal per input, as a first-order system.
 pub(crate) struct FirstOrder<'a> {
     model: &'a dyn DynModel,
@@ -44,6 +88,11 @@ pub(crate) struct FirstOrder<'a> {
     projector: RefCell<Projector>,
     massless: RefCell<MasslessSolver>,
     multipliers: RefCell<Vec<f64>>,
+    /// The accelerations of the last evaluation (a buffer, so that no call allocates).
+    qdd: RefCell<Vec<f64>>,
+    /// M factored at the first evaluation, when the model's structure says that M is
+    /// constant (every later right-hand side needs only the forcing and a solve).
+    mass: RefCell<Option<MassFactor>>,
     rhs_count: Cell<usize>,
     jac_count: Cell<usize>,
     /// Largest |φ| met by [`FirstOrder::project`].
@@ -72,6 +121,8 @@ impl<'a> FirstOrder<'a> {
             projector: RefCell::new(Projector::new(model)),
             massless: RefCell::new(MasslessSolver::new(model)),
             multipliers: RefCell::new(vec![0.0; model.constraint_count()]),
+            qdd: RefCell::new(vec![0.0; n]),
+            mass: RefCell::new(None),
             rhs_count: Cell::new(0),
             jac_count: Cell::new(0),
             drift: Cell::new(0.0),
@@ -137,9 +188,9 @@ impl<'a> FirstOrder<'a> {
         let n = self.n;
         let mut s = self.scratch.borrow_mut();
         self.fill(t, y, &mut s)?;
-        let mut qdd = vec![0.0; n];
+        let mut qdd = self.qdd.borrow_mut();
         match self.shape {
-            Shape::Plain => self.model.accelerations(&s, &mut qdd)?,
+            Shape::Plain => self.plain_accelerations(&s, &mut qdd)?,
             Shape::Massless | Shape::Constrained => {
                 let mut lambda = self.multipliers.borrow_mut();
                 self.dynamics
@@ -154,6 +205,22 @@ impl<'a> FirstOrder<'a> {
         if let Some(index) = dy.iter().position(|v| !v.is_finite()) {
             return Err(ModelError::NonFiniteForcing { t, index });
         }
+        Ok(())
+    }
+
+    /// q̈ of a model without constraints and massless coordinates: with M factored once
+    /// when it is constant, so that each call evaluates the forcing alone.
+    fn plain_accelerations(&self, s: &DynState, qdd: &mut [f64]) -> Result<(), ModelError> {
+        if !self.model.structure().constant_mass {
+            return self.model.accelerations(s, qdd);
+        }
+        let mut factor = self.mass.borrow_mut();
+        let factor = match &mut *factor {
+            Some(f) => f,
+            empty => empty.insert(MassFactor::of(self.model, s)?),
+        };
+        self.model.forcing(s, qdd)?;
+        factor.solve(qdd);
         Ok(())
     }
 
@@ -252,18 +319,21 @@ impl<'a> FirstOrder<'a> {
         lambda: &mut [f64],
     ) -> Result<f64, ModelError> {
         let mut drift = 0.0;
-        let mut y = y.to_vec();
+        let mut projected;
+        let mut y = y;
         if self.shape == Shape::Constrained {
-            drift = self.project(t, &mut y)?;
+            projected = y.to_vec();
+            drift = self.project(t, &mut projected)?;
+            y = &projected;
         }
         {
             // Start z's Newton solve where the integration's is.
             let scratch = self.scratch.borrow();
             s.qd.clone_from(&scratch.qd);
         }
-        self.fill(t, &y, s)?;
+        self.fill(t, y, s)?;
         match self.shape {
-            Shape::Plain => self.model.accelerations(s, qdd)?,
+            Shape::Plain => self.plain_accelerations(s, qdd)?,
             Shape::Massless | Shape::Constrained => self
                 .dynamics
                 .borrow_mut()
