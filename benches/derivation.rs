@@ -35,12 +35,15 @@ fn derive_and_lower(m: &syn::ItemMod) -> Tape {
     Tape::build(&mut c.system.arena, &outputs)
 }
 
-/// The test chain's source with `LINKS` links.
+/// The test chain's module with `links` links: the module inside `pendulum_chain!`'s rule,
+/// its fragments filled in.
 fn chain(links: usize) -> syn::ItemMod {
-    let source = include_str!("../tests/common/chain8.rs").replace(
-        "pub const LINKS: usize = 8;",
-        &format!("pub const LINKS: usize = {links};"),
-    );
+    let text = include_str!("../tests/common/chain8.rs");
+    let start = text.find("#[lagrangian]").expect("the chain's module");
+    let end = text.find("// end of the chain module").expect("its end");
+    let source = text[start..end]
+        .replace("$name", "chain")
+        .replace("$links", &links.to_string());
     module(&source)
 }
 

@@ -11,9 +11,15 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use models::hand_arm_8dof::{Model, published};
 use nalgebra::{Cholesky, DMatrix, DVector, SVector};
 
-/// The general path: `M = L Lᵀ`, `A = L⁻¹ K L⁻ᵀ`, one triangular solve per mode.
+/// The general path as this crate had it: the same checks (finite, symmetric), `M = L Lᵀ`,
+/// `A = L⁻¹ K L⁻ᵀ`, one triangular solve and one vector per mode.
 fn baseline(m: &DMatrix<f64>, k: &DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     let n = m.nrows();
+    assert!(m.iter().chain(k.iter()).all(|v| v.is_finite()));
+    for x in [m, k] {
+        let asym = (x - x.transpose()).amax() / x.amax().max(f64::MIN_POSITIVE);
+        assert!(asym <= 1e-9);
+    }
     let l = Cholesky::new(m.clone()).expect("positive definite").l();
     let x = l.solve_lower_triangular(k).expect("regular");
     let a = l.solve_lower_triangular(&x.transpose()).expect("regular");
@@ -24,10 +30,19 @@ fn baseline(m: &DMatrix<f64>, k: &DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     let lt = l.transpose();
     let mut shapes = DMatrix::zeros(n, n);
     let mut omega = Vec::with_capacity(n);
+    let scale = eig.eigenvalues.iter().fold(0.0f64, |s, v| s.max(v.abs()));
     for (col, &i) in order.iter().enumerate() {
+        assert!(eig.eigenvalues[i] >= -1e-10 * scale.max(1.0));
         omega.push(eig.eigenvalues[i].max(0.0).sqrt());
         let v = eig.eigenvectors.column(i).into_owned();
-        let phi: DVector<f64> = lt.solve_upper_triangular(&v).expect("regular");
+        let mut phi: DVector<f64> = lt.solve_upper_triangular(&v).expect("regular");
+        let largest = phi
+            .iter()
+            .copied()
+            .fold(0.0f64, |b, x| if x.abs() > b.abs() { x } else { b });
+        if largest < 0.0 {
+            phi = -phi;
+        }
         shapes.set_column(col, &phi);
     }
     (omega, shapes)

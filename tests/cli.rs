@@ -1334,6 +1334,93 @@ fn population_command() {
     ] {
         expect_usage(&[&base[..], extra].concat(), needle);
     }
+    // Response peaks: the ISO body's head transmissibility, about 5 Hz.
+    let peaks = [
+        "population",
+        "body-4dof-iso",
+        "--vary",
+        "k_1=normal(201300,20000)",
+        "--samples",
+        "50",
+        "--peak",
+        "transmissibility:z_3",
+        "--from",
+        "0.5",
+        "--to",
+        "30",
+    ];
+    let v = json(&[&peaks[..], &["--format", "json"]].concat());
+    assert_eq!(v["peak"]["response"], "transmissibility:z_3");
+    let p50 = v["peak"]["frequency_hz"]["percentiles"]["50"]
+        .as_f64()
+        .unwrap();
+    assert!((4.5..5.5).contains(&p50), "{p50}");
+    assert!(v["peak"]["magnitude"]["mean"].as_f64().unwrap() > 1.5);
+    let out = biovib(&[&peaks[..], &["--format", "csv"]].concat());
+    let csv = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .ends_with(",peak_hz,peak_magnitude")
+    );
+    for (extra, needle) in [
+        (
+            &[
+                "--peak",
+                "transmissibility:nope",
+                "--from",
+                "1",
+                "--to",
+                "2",
+            ][..],
+            "--peak: unknown",
+        ),
+        (&["--peak", "impedance"][..], "--from"),
+        (&["--from", "1", "--to", "2"][..], "--peak"),
+        (
+            &[
+                "--peak",
+                "impedance",
+                "--from",
+                "1",
+                "--to",
+                "2",
+                "--points",
+                "2",
+            ][..],
+            "--points",
+        ),
+        (
+            &["--peak", "impedance", "--from", "5", "--to", "2"][..],
+            "--from/--to",
+        ),
+        (
+            &[
+                "--peak",
+                "impedance",
+                "--from",
+                "1",
+                "--to",
+                "2",
+                "--input",
+                "w",
+            ][..],
+            "--input",
+        ),
+    ] {
+        let args = [
+            &[
+                "population",
+                "body-4dof-iso",
+                "--vary",
+                "k_1=uniform(1e5,2e5)",
+            ][..],
+            extra,
+        ]
+        .concat();
+        expect_usage(&args, needle);
+    }
     // A model without freedom fails with one line.
     let out = biovib(&[
         "population",

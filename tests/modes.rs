@@ -277,3 +277,57 @@ fn modal_superposition_equals_the_direct_solve() {
     check("hand-arm-8dof, Rayleigh damping", &lin, &freqs);
     assert!(compared >= 90, "{compared}");
 }
+
+/// A model stamped out by a declarative macro: the array length arrives as a `macro_rules!`
+/// fragment (an invisible group around the literal), which the front end reads like the
+/// literal itself.
+macro_rules! independent_springs {
+    ($name:ident, $n:literal) => {
+        #[biovib_macros::lagrangian]
+        #[allow(dead_code)]
+        mod $name {
+            pub const COUNT: usize = $n;
+            pub struct Params {
+                /// Masses, kg.
+                pub m: [f64; COUNT],
+                /// Stiffnesses, N/m.
+                pub k: [f64; COUNT],
+            }
+            pub struct Coords {
+                /// Displacements, m.
+                pub x: [f64; COUNT],
+            }
+            pub fn kinetic(p: &Params, _q: &Coords, v: &Coords) -> f64 {
+                let mut t = 0.0;
+                for i in 0..COUNT {
+                    t += 0.5 * p.m[i] * v.x[i] * v.x[i];
+                }
+                t
+            }
+            pub fn potential(p: &Params, q: &Coords) -> f64 {
+                let mut e = 0.0;
+                for i in 0..COUNT {
+                    e += 0.5 * p.k[i] * q.x[i] * q.x[i];
+                }
+                e
+            }
+        }
+    };
+}
+
+independent_springs!(three_springs, 3);
+
+#[test]
+fn a_model_stamped_by_a_declarative_macro() {
+    use biovib_core::Lagrangian;
+    use biovib_core::analysis::undamped_modes_of;
+    let model = three_springs::Model::new(three_springs::Params {
+        m: [1.0, 2.0, 4.0],
+        k: [100.0, 800.0, 6400.0],
+    });
+    let lin = model.linearize(&biovib_core::State::default(), &nalgebra::SVector::zeros());
+    let modes = undamped_modes_of(&lin.m, &lin.k).unwrap();
+    for (w, expect) in modes.omega.iter().zip([10.0, 20.0, 40.0]) {
+        assert!((w - expect).abs() < 1e-12 * expect, "{w}");
+    }
+}

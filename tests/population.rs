@@ -17,7 +17,7 @@ fn vary(parameter: &str, distribution: &str) -> Variation {
 fn check_subjects(id: &str, variations: &[Variation], count: usize) {
     let info = catalog().find(id).unwrap().clone();
     let model = info.build(info.default_preset().unwrap()).unwrap();
-    let pop = population(model.as_ref(), variations, count, 11, &mut |_| {}).unwrap();
+    let pop = population(model.as_ref(), variations, count, 11, None, &mut |_| {}).unwrap();
     assert_eq!(pop.len(), count, "{id}");
     assert!(pop.failures.is_empty(), "{id}: {:?}", pop.failures.first());
     let names = model
@@ -88,7 +88,7 @@ fn the_study_does_not_depend_on_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| population(model.as_ref(), &v, 20_000, 5, &mut |_| {}).unwrap())
+            .install(|| population(model.as_ref(), &v, 20_000, 5, None, &mut |_| {}).unwrap())
     };
     let one = run(1);
     let three = run(3);
@@ -100,7 +100,7 @@ fn the_study_does_not_depend_on_the_thread_count() {
             .all(|(a, b)| a.to_bits() == b.to_bits())
     );
     // A different seed gives different subjects.
-    let other = population(model.as_ref(), &v, 100, 6, &mut |_| {}).unwrap();
+    let other = population(model.as_ref(), &v, 100, 6, None, &mut |_| {}).unwrap();
     assert_ne!(other.values[..200], one.values[..200]);
 }
 
@@ -115,6 +115,7 @@ fn failing_subjects_are_recorded() {
         &[vary("m_16", "normal(1.58,3.16)")],
         300,
         1,
+        None,
         &mut |_| {},
     )
     .unwrap();
@@ -131,6 +132,7 @@ fn failing_subjects_are_recorded() {
         &[vary("m_16", "uniform(-2,-1)")],
         10,
         1,
+        None,
         &mut |_| {},
     );
     assert!(all.is_err());
@@ -143,6 +145,7 @@ fn failing_subjects_are_recorded() {
             &[vary("m2", "uniform(1,2)")],
             10,
             1,
+            None,
             &mut |_| {}
         ),
         Err(biovib::analysis::PopulationError::NoModes)
@@ -151,4 +154,76 @@ fn failing_subjects_are_recorded() {
         "uniform(1,1)".parse::<Distribution>(),
         Err(biovib::analysis::PopulationError::Range(_))
     ));
+}
+
+#[test]
+fn peaks_are_the_maxima_of_each_subjects_response() {
+    use biovib::analysis::{
+        PeakSearch, PeakTarget, Response, frequency_response_direct, linearize_at_equilibrium,
+        output_response, sweep,
+    };
+    // The head transmissibility of the ISO body (coupled damping) and the elbow's hand motion
+    // along the handle (an output, linearised about each subject's own equilibrium).
+    for (id, target, parameter, dist) in [
+        (
+            "body-4dof-iso",
+            PeakTarget::Coordinate(3),
+            "k_1",
+            "normal(201300,20000)",
+        ),
+        (
+            "elbow-2dof",
+            PeakTarget::Output(2),
+            "m2",
+            "uniform(1.2,2.0)",
+        ),
+    ] {
+        let info = catalog().find(id).unwrap().clone();
+        let model = info.build(info.default_preset().unwrap()).unwrap();
+        let search = PeakSearch {
+            input: 0,
+            target,
+            freq_hz: sweep(0.5, 60.0, 120, true).unwrap(),
+        };
+        let v = [vary(parameter, dist)];
+        let pop = population(model.as_ref(), &v, 6, 3, Some(&search), &mut |_| {}).unwrap();
+        assert_eq!(pop.peaks.len(), 6);
+        let k = model
+            .parameters()
+            .iter()
+            .position(|p| *p == parameter)
+            .unwrap();
+        for i in 0..6 {
+            let (f, h) = pop.peaks[i];
+            let mut p = model.parameter_values();
+            p[k] = pop.subject_values(i)[0];
+            let mut m = model.boxed_clone();
+            m.set_parameter_values(&p).unwrap();
+            let (s, lin) = linearize_at_equilibrium(m.as_ref()).unwrap();
+            let response = match target {
+                PeakTarget::Coordinate(j) => Response::Transmissibility(j),
+                PeakTarget::Output(j) => output_response(m.as_ref(), &s, j, 0).unwrap(),
+                _ => unreachable!(),
+            };
+            // No frequency within ±1 % (2001 points) has a larger response, and the best of
+            // them is within a grid step of the peak found.
+            let grid: Vec<f64> = (0..=2000)
+                .map(|j| f * (0.99 + 0.02 * j as f64 / 2000.0))
+                .collect();
+            let dense = frequency_response_direct(&lin, 0, &response, &grid).unwrap();
+            let mags = dense.magnitude();
+            let (jbest, best) =
+                mags.iter().enumerate().fold(
+                    (0, 0.0f64),
+                    |(jb, b), (j, &x)| if x > b { (j, x) } else { (jb, b) },
+                );
+            assert!(best <= h * (1.0 + 1e-12), "{id} subject {i}: {best} > {h}");
+            assert!(
+                (grid[jbest] / f - 1.0).abs() <= 2e-5,
+                "{id} subject {i}: {} vs {f}",
+                grid[jbest]
+            );
+            assert!(f > 0.5 && f < 60.0, "{id}: a peak inside the grid, {f} Hz");
+        }
+    }
 }

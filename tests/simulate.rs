@@ -419,3 +419,92 @@ fn a_mass_matrix_that_fails_mid_run_stops_with_its_time() {
         assert!((t - 1.0 / 12.0).abs() < 2e-3, "{method:?}: at {t} s");
     }
 }
+
+/// A linear model with a constant, non-diagonal M (a cart with a pendulum-like coupled mass in
+/// translation): the adaptive methods factor M once (the structure says it is constant) and
+/// must agree with exact stepping, as must the diagonal-M model driven the same way.
+#[biovib_macros::lagrangian]
+#[allow(dead_code)]
+mod coupled_carts {
+    pub struct Params {
+        /// Masses, kg.
+        pub m: [f64; 2],
+        /// Stiffnesses, N/m.
+        pub k: [f64; 2],
+        /// Dampers, N·s/m.
+        pub c: [f64; 2],
+    }
+    pub struct Coords {
+        /// The first cart and the second cart relative to it, m.
+        pub x: [f64; 2],
+    }
+    pub struct Inputs {
+        /// Base displacement, m.
+        pub u: f64,
+    }
+    pub fn kinetic(p: &Params, _q: &Coords, v: &Coords) -> f64 {
+        // Relative coordinates: M = [[m0 + m1, m1], [m1, m1]].
+        0.5 * p.m[0] * v.x[0] * v.x[0] + 0.5 * p.m[1] * (v.x[0] + v.x[1]).powi(2)
+    }
+    pub fn potential(p: &Params, q: &Coords, u: &Inputs) -> f64 {
+        0.5 * p.k[0] * (q.x[0] - u.u).powi(2) + 0.5 * p.k[1] * q.x[1] * q.x[1]
+    }
+    pub fn dissipation(p: &Params, v: &Coords) -> f64 {
+        0.5 * p.c[0] * v.x[0] * v.x[0] + 0.5 * p.c[1] * v.x[1] * v.x[1]
+    }
+}
+
+#[test]
+fn a_constant_mass_factored_once_agrees_with_exact_stepping() {
+    use coupled_carts::{Model, Params};
+    let model = Model::new(Params {
+        m: [2.0, 0.7],
+        k: [4.0e3, 1.5e3],
+        c: [3.0, 1.0],
+    });
+    const { assert!(Model::STRUCTURE.constant_mass && !Model::STRUCTURE.diagonal_mass) };
+    let hand = hand_arm_8dof::Model::new(hand_arm_8dof::published());
+    const { assert!(hand_arm_8dof::Model::STRUCTURE.diagonal_mass) };
+    let run = |method| Options {
+        t_end: 0.5,
+        dt_out: 1e-3,
+        rtol: 1e-10,
+        atol: 1e-13,
+        method,
+        rk4_step: None,
+        max_steps: None,
+    };
+    let input = [sine(1e-3, 9.0)];
+    let exact = simulate(&model, &input, [0.0; 2], [0.0; 2], &run(Method::Exact)).unwrap();
+    let hand_exact = simulate(&hand, &input, [0.0; 8], [0.0; 8], &run(Method::Exact)).unwrap();
+    for method in [Method::Tsit45, Method::Bdf] {
+        let r = simulate(&model, &input, [0.0; 2], [0.0; 2], &run(method)).unwrap();
+        let h = simulate(&hand, &input, [0.0; 8], [0.0; 8], &run(method)).unwrap();
+        for (a, b) in [(&r, &exact), (&h, &hand_exact)] {
+            let amp = b.q.iter().flatten().fold(0.0f64, |s, v| s.max(v.abs()));
+            let worst =
+                a.q.iter()
+                    .flatten()
+                    .zip(b.q.iter().flatten())
+                    .fold(0.0f64, |s, (x, y)| s.max((x - y).abs()));
+            // Tolerance 1e-10 local: a global error well below 1e-6 of the amplitude.
+            assert!(worst <= 1e-6 * amp, "{method:?}: {worst:.2e} of {amp:.2e}");
+        }
+        // The accelerations sampled with the kept factor are M⁻¹f of the sampled state.
+        let last = r.q.len() - 1;
+        let t = r.t[last];
+        let [u, ud, udd] = input[0].eval(t);
+        let s = State {
+            t,
+            q: SVector::from_column_slice(&r.q[last]),
+            qd: SVector::from_column_slice(&r.qd[last]),
+            u: SVector::from_element(u),
+            ud: SVector::from_element(ud),
+            udd: SVector::from_element(udd),
+        };
+        let expect = model.accelerations(&s).unwrap();
+        for (a, b) in r.qdd[last].iter().zip(expect.iter()) {
+            assert!((a - b).abs() <= 1e-12 * expect.amax(), "{a} vs {b}");
+        }
+    }
+}

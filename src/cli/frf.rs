@@ -58,7 +58,7 @@ pub struct FrfArgs {
 
 /// What `--output` names: a ratio of a coordinate or an output to the input, or a
 /// driving-point quantity.
-enum Wanted {
+pub(crate) enum Wanted {
     /// `transmissibility:NAME` (or `acceleration:NAME`, the same ratio of accelerations).
     Ratio {
         output: Option<usize>,
@@ -71,7 +71,7 @@ enum Wanted {
 
 /// `transmissibility:<name>`, `acceleration:<name>`, `apparent-mass` or `impedance`; a name is
 /// a coordinate or an output.
-fn parse_output(model: &dyn DynModel, text: &str) -> Result<Wanted, CliError> {
+pub(crate) fn parse_output(model: &dyn DynModel, text: &str) -> Result<Wanted, CliError> {
     match text.split_once(':') {
         Some((kind @ ("transmissibility" | "acceleration"), name)) => {
             let coordinate = model.coordinates().iter().position(|c| *c == name);
@@ -98,6 +98,58 @@ fn parse_output(model: &dyn DynModel, text: &str) -> Result<Wanted, CliError> {
     }
 }
 
+impl Wanted {
+    /// The response's unit for input `input` and the symbol of its magnitude.
+    pub(crate) fn unit(&self, model: &dyn DynModel, input: usize) -> (String, &'static str) {
+        let input_unit = units_of(model.input_fields())
+            .get(input)
+            .copied()
+            .unwrap_or("")
+            .to_string();
+        match self {
+            Wanted::Ratio {
+                output,
+                coordinate,
+                acceleration,
+            } => {
+                let unit = match (output, coordinate) {
+                    (Some(j), _) => units_of(model.output_fields()).get(*j).copied(),
+                    (None, Some(j)) => units_of(model.coordinate_fields()).get(*j).copied(),
+                    (None, None) => None,
+                }
+                .unwrap_or("");
+                if *acceleration {
+                    (ratio(&rate(unit, 2), &rate(&input_unit, 2)), "|A/A_u|")
+                } else {
+                    (ratio(unit, &input_unit), "|X/U|")
+                }
+            }
+            Wanted::ApparentMass => (
+                ratio(force_unit(&input_unit), &rate(&input_unit, 2)),
+                "|apparent mass|",
+            ),
+            Wanted::Impedance => (
+                ratio(force_unit(&input_unit), &rate(&input_unit, 1)),
+                "|impedance|",
+            ),
+        }
+    }
+}
+
+/// The input named `name` (the first when `None`), or a usage error naming `--input`.
+pub(crate) fn input_index(model: &dyn DynModel, name: Option<&str>) -> Result<usize, CliError> {
+    let inputs = model.inputs();
+    match name {
+        Some(name) => inputs.iter().position(|i| *i == name).ok_or_else(|| {
+            usage(format!(
+                "--input: unknown input '{name}' (inputs: {})",
+                inputs.join(", ")
+            ))
+        }),
+        None => Ok(0),
+    }
+}
+
 /// The unit of each flattened value of a model struct's fields.
 fn units_of(fields: &[crate::biovib_core::ParamField]) -> Vec<&str> {
     crate::biovib_core::flat_units(fields)
@@ -113,15 +165,7 @@ impl FrfArgs {
         if inputs.is_empty() {
             return Err(usage(format!("model '{id}' has no inputs to excite")));
         }
-        let input = match &self.input {
-            Some(name) => inputs.iter().position(|i| i == name).ok_or_else(|| {
-                usage(format!(
-                    "--input: unknown input '{name}' (inputs: {})",
-                    inputs.join(", ")
-                ))
-            })?,
-            None => 0,
-        };
+        let input = input_index(model, self.input.as_deref())?;
         let wanted = parse_output(model, &self.output)?;
         let weighting = match &self.weighting {
             Some(w) => Some(Weighting::from_name(w).ok_or_else(|| {
@@ -145,57 +189,19 @@ impl FrfArgs {
         }
         let fail = |e: String| CliError::Failed(format!("{id}: {e}"));
         let (eq, lin) = linearize_at_equilibrium(model).map_err(|e| fail(e.to_string()))?;
-        // The response and its unit.
-        let input_unit = units_of(model.input_fields())
-            .get(input)
-            .copied()
-            .unwrap_or("")
-            .to_string();
-        let (response, unit, symbol) = match &wanted {
+        let (unit, symbol) = wanted.unit(model, input);
+        let response = match &wanted {
             Wanted::Ratio {
-                output,
-                coordinate,
-                acceleration,
-                ..
-            } => {
-                let (response, unit) = match (output, coordinate) {
-                    (Some(j), _) => (
-                        output_response(model, &eq, *j, input).map_err(|e| fail(e.to_string()))?,
-                        units_of(model.output_fields())
-                            .get(*j)
-                            .copied()
-                            .unwrap_or(""),
-                    ),
-                    (None, Some(j)) => (
-                        Response::Transmissibility(*j),
-                        units_of(model.coordinate_fields())
-                            .get(*j)
-                            .copied()
-                            .unwrap_or(""),
-                    ),
-                    (None, None) => unreachable!("checked when parsed"),
-                };
-                let unit = if *acceleration {
-                    ratio(&rate(unit, 2), &rate(&input_unit, 2))
-                } else {
-                    ratio(unit, &input_unit)
-                };
-                (
-                    response,
-                    unit,
-                    if *acceleration { "|A/A_u|" } else { "|X/U|" },
-                )
-            }
-            Wanted::ApparentMass => (
-                Response::ApparentMass,
-                ratio(force_unit(&input_unit), &rate(&input_unit, 2)),
-                "|apparent mass|",
-            ),
-            Wanted::Impedance => (
-                Response::Impedance,
-                ratio(force_unit(&input_unit), &rate(&input_unit, 1)),
-                "|impedance|",
-            ),
+                output, coordinate, ..
+            } => match (output, coordinate) {
+                (Some(j), _) => {
+                    output_response(model, &eq, *j, input).map_err(|e| fail(e.to_string()))?
+                }
+                (None, Some(j)) => Response::Transmissibility(*j),
+                (None, None) => unreachable!("checked when parsed"),
+            },
+            Wanted::ApparentMass => Response::ApparentMass,
+            Wanted::Impedance => Response::Impedance,
         };
         let mut h = frequency_response(&lin, input, &response, &freqs).map_err(|e| match e {
             FrfError::Singular { .. } => fail(e.to_string()),

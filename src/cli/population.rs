@@ -7,10 +7,12 @@ use serde_json::{Map, Value, json};
 
 use super::args::{ModelArgs, PlotArgs};
 use super::frf::FrfFormat;
+use super::frf::{Wanted, input_index, parse_output};
 use super::progress::Progress;
 use super::{CliError, Context, readable, sci, usage};
 use crate::analysis::{
-    Distribution, MAX_SUBJECTS, PopulationError, Variation, population, summarize,
+    Distribution, MAX_SUBJECTS, PeakSearch, PeakTarget, PopulationError, Variation, population,
+    summarize, sweep,
 };
 use crate::biovib_core::flat_unit;
 
@@ -34,6 +36,23 @@ pub struct PopulationArgs {
     /// Percentiles to report, in percent, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "5,25,50,75,95", value_parser = percent)]
     percentiles: Vec<f64>,
+    /// Also find each subject's peak of this frequency response (the syntax of `frf
+    /// --output`: transmissibility:<name>, acceleration:<name>, apparent-mass, impedance),
+    /// searched over --from … --to (log-spaced --points) and refined between grid points.
+    #[arg(long, value_name = "RESPONSE", requires_all = ["from", "to"])]
+    peak: Option<String>,
+    /// The input the peak's response is to (default: the first).
+    #[arg(long, requires = "peak")]
+    input: Option<String>,
+    /// Lowest frequency of the peak search, Hz.
+    #[arg(long, requires = "peak", value_parser = super::args::positive)]
+    from: Option<f64>,
+    /// Highest frequency of the peak search, Hz.
+    #[arg(long, requires = "peak", value_parser = super::args::positive)]
+    to: Option<f64>,
+    /// Frequencies of the peak search's grid (at least 3).
+    #[arg(long, default_value = "200", requires = "peak", value_parser = grid_points)]
+    points: usize,
     /// Worker threads (default: one per core).
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
     threads: Option<u16>,
@@ -67,6 +86,17 @@ fn subjects(text: &str) -> Result<usize, String> {
     }
 }
 
+fn grid_points(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if (3..=crate::analysis::MAX_POINTS).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "'{}' is not a whole number from 3 to {}",
+            text.trim(),
+            crate::analysis::MAX_POINTS
+        )),
+    }
+}
+
 fn percent(text: &str) -> Result<f64, String> {
     match text.trim().parse::<f64>() {
         Ok(p) if (0.0..=100.0).contains(&p) => Ok(p),
@@ -86,6 +116,46 @@ impl PopulationArgs {
         let nominal = crate::analysis::modal_analysis(model)
             .map(|m| m.undamped.freq_hz)
             .map_err(|e| CliError::Failed(format!("{id} (preset {}): {e}", o.preset)))?;
+        // The peak search: its response, unit and grid.
+        let peak = match &self.peak {
+            None => None,
+            Some(text) => {
+                let wanted = parse_output(model, text).map_err(|e| match e {
+                    CliError::Usage(m) => usage(m.replacen("--output", "--peak", 1)),
+                    other => other,
+                })?;
+                if model.input_count() == 0 {
+                    return Err(usage(format!("--peak: model '{id}' has no inputs")));
+                }
+                let input = input_index(model, self.input.as_deref())?;
+                let (from, to) = (self.from.unwrap_or(0.0), self.to.unwrap_or(0.0));
+                let freq_hz = sweep(from, to, self.points, true)
+                    .map_err(|e| usage(format!("--from/--to/--points: {e}")))?;
+                let target = match wanted {
+                    Wanted::Ratio {
+                        output: Some(j), ..
+                    } => PeakTarget::Output(j),
+                    Wanted::Ratio {
+                        coordinate: Some(j),
+                        ..
+                    } => PeakTarget::Coordinate(j),
+                    Wanted::Ratio { .. } => unreachable!("checked when parsed"),
+                    Wanted::ApparentMass => PeakTarget::ApparentMass,
+                    Wanted::Impedance => PeakTarget::Impedance,
+                };
+                let (unit, _) = wanted.unit(model, input);
+                Some((
+                    PeakSearch {
+                        input,
+                        target,
+                        freq_hz,
+                    },
+                    unit,
+                    text.clone(),
+                    model.inputs()[input].to_string(),
+                ))
+            }
+        };
         let pool = {
             let mut b = rayon::ThreadPoolBuilder::new();
             if let Some(t) = self.threads {
@@ -97,9 +167,14 @@ impl PopulationArgs {
         let mut progress = Progress::items(self.samples);
         progress.message("subjects");
         let study = pool.install(|| {
-            population(model, &self.vary, self.samples, self.seed, &mut |done| {
-                progress.update(done as f64)
-            })
+            population(
+                model,
+                &self.vary,
+                self.samples,
+                self.seed,
+                peak.as_ref().map(|p| &p.0),
+                &mut |done| progress.update(done as f64),
+            )
         });
         progress.finish();
         let pop = study.map_err(|e| match e {
@@ -127,17 +202,24 @@ impl PopulationArgs {
                 let mut header = vec!["subject".to_string()];
                 header.extend(pop.parameters.iter().cloned());
                 header.extend((1..=pop.modes).map(|j| format!("f{j}_hz")));
+                if peak.is_some() {
+                    header.extend(["peak_hz".to_string(), "peak_magnitude".to_string()]);
+                }
                 writeln!(out, "{}", header.join(","))?;
                 for i in 0..pop.len() {
                     let mut cells = vec![i.to_string()];
                     cells.extend(pop.subject_values(i).iter().map(|v| format!("{v:?}")));
-                    cells.extend(pop.subject_frequencies(i).iter().map(|v| {
+                    let number = |v: &f64| {
                         if v.is_finite() {
                             format!("{v:?}")
                         } else {
                             String::new()
                         }
-                    }));
+                    };
+                    cells.extend(pop.subject_frequencies(i).iter().map(number));
+                    if let Some((f, h)) = pop.peaks.get(i) {
+                        cells.extend([number(f), number(h)]);
+                    }
                     writeln!(out, "{}", cells.join(","))?;
                 }
             }
@@ -190,12 +272,24 @@ impl PopulationArgs {
                     .take(20)
                     .map(|(i, why)| json!({"subject": i, "why": why}))
                     .collect();
+                let (peak_f, peak_h) = pop.peak_samples();
+                let peak_json = match &peak {
+                    None => Value::Null,
+                    Some((_, unit, response, input)) => json!({
+                        "response": response,
+                        "input": input,
+                        "unit": unit,
+                        "frequency_hz": stats(&peak_f),
+                        "magnitude": stats(&peak_h),
+                    }),
+                };
                 super::json(
                     out,
                     &json!({
                         "id": id,
                         "preset": o.preset,
                         "subjects": pop.len(),
+                        "peak": peak_json,
                         "seed": self.seed,
                         "varied": varied,
                         "modes": modes,
@@ -233,25 +327,36 @@ impl PopulationArgs {
                     format!("{:>11}", format!("p{}", crate::symbolic::format_number(*p)))
                 }));
                 writeln!(out, "{}", head.join(" "))?;
-                for (j, f) in mode_samples.iter().enumerate() {
-                    let Some(s) = summarize(f, &self.percentiles) else {
-                        continue;
-                    };
-                    let mut cells = vec![
-                        format!("{:>4}", j + 1),
-                        format!(
-                            "{:>11}",
-                            nominal.get(j).map(|v| readable(*v)).unwrap_or_default()
-                        ),
-                        format!("{:>11}", readable(s.mean)),
-                        format!("{:>11}", sci(s.sd, 3)),
-                    ];
+                // Mean, sd and the percentiles of `values`, after the row's leading cells.
+                let row = |mut cells: Vec<String>, values: &[f64]| {
+                    let s = summarize(values, &self.percentiles)?;
+                    cells.push(format!("{:>11}", readable(s.mean)));
+                    cells.push(format!("{:>11}", sci(s.sd, 3)));
                     cells.extend(
                         s.percentiles
                             .iter()
                             .map(|(_, v)| format!("{:>11}", readable(*v))),
                     );
-                    writeln!(out, "{}", cells.join(" "))?;
+                    Some(cells.join(" "))
+                };
+                for (j, f) in mode_samples.iter().enumerate() {
+                    let nominal = nominal.get(j).map(|v| readable(*v)).unwrap_or_default();
+                    if let Some(line) =
+                        row(vec![format!("{:>4}", j + 1), format!("{nominal:>11}")], f)
+                    {
+                        writeln!(out, "{line}")?;
+                    }
+                }
+                if let Some((_, unit, response, input)) = &peak {
+                    let (peak_f, peak_h) = pop.peak_samples();
+                    writeln!(out, "\npeak of {response} for input {input}")?;
+                    writeln!(out, "{:>16} {}", "", head[2..].join(" "))?;
+                    let magnitude = format!("|H| [{unit}]");
+                    for (name, values) in [("frequency [Hz]", &peak_f), (&magnitude[..], &peak_h)] {
+                        if let Some(line) = row(vec![format!("{name:>16}")], values) {
+                            writeln!(out, "{line}")?;
+                        }
+                    }
                 }
             }
         }

@@ -57,8 +57,8 @@ pub use modes::{
     natural_frequencies_of, undamped_modes, undamped_modes_of,
 };
 pub use population::{
-    Distribution, MAX_SUBJECTS, Population, PopulationError, SampleSummary, Variation, population,
-    summarize,
+    Distribution, MAX_SUBJECTS, PeakSearch, PeakTarget, Population, PopulationError, SampleSummary,
+    Variation, population, summarize,
 };
 pub use signals::{Samples, Signal, SignalError, Sine};
 #[cfg(feature = "ode")]

@@ -208,6 +208,34 @@ pub struct Variation {
     pub distribution: Distribution,
 }
 
+/// Which frequency response's peak a study finds for each subject (the response to one input,
+/// as [`frequency_response`](super::frequency_response) defines them).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum PeakTarget {
+    /// The transmissibility of coordinate `j`.
+    Coordinate(usize),
+    /// The response of output `j`, linearised about the subject's equilibrium.
+    Output(usize),
+    /// The apparent mass at the driven input.
+    ApparentMass,
+    /// The driving-point impedance.
+    Impedance,
+}
+
+/// The largest |H| of a response over a frequency grid, refined between the grid's neighbours
+/// of the largest point by golden-section search (to 1e-7 of the frequency). A maximum at an
+/// end of the grid is reported there (no resonance inside it). For an undamped model the peak
+/// is the natural frequency and its magnitude grows without bound as the search closes in.
+#[derive(Clone, PartialEq, Debug)]
+pub struct PeakSearch {
+    /// The driven input.
+    pub input: usize,
+    /// The response.
+    pub target: PeakTarget,
+    /// The frequencies searched, Hz, ascending (at least 3).
+    pub freq_hz: Vec<f64>,
+}
+
 /// The subjects of a study.
 #[derive(Clone, PartialEq, Debug)]
 pub struct Population {
@@ -223,6 +251,9 @@ pub struct Population {
     /// Each subject's natural frequencies (Hz, ascending), `modes` per subject; NaN for a
     /// subject that failed.
     pub frequencies_hz: Vec<f64>,
+    /// Each subject's response peak `(frequency Hz, |H|)` when a [`PeakSearch`] was asked for
+    /// (NaN for a subject that failed); empty otherwise.
+    pub peaks: Vec<(f64, f64)>,
     /// The subjects that failed (index, why), in order of index.
     pub failures: Vec<(usize, String)>,
 }
@@ -247,6 +278,15 @@ impl Population {
     /// Subject `i`'s frequencies (Hz).
     pub fn subject_frequencies(&self, i: usize) -> &[f64] {
         &self.frequencies_hz[i * self.modes..(i + 1) * self.modes]
+    }
+
+    /// The peaks' frequencies (Hz) and magnitudes over the subjects that did not fail.
+    pub fn peak_samples(&self) -> (Vec<f64>, Vec<f64>) {
+        self.peaks
+            .iter()
+            .filter(|(f, h)| f.is_finite() && h.is_finite())
+            .copied()
+            .unzip()
     }
 
     /// Mode `j`'s frequencies over the subjects that did not fail (Hz).
@@ -309,8 +349,11 @@ pub fn summarize(values: &[f64], percentiles: &[f64]) -> Option<SampleSummary> {
     })
 }
 
-/// One subject's draws and frequencies (or why it has none).
-type Subject = (Vec<f64>, Result<Vec<f64>, String>);
+/// One subject's draws and results (or why it has none).
+type Subject = (Vec<f64>, Result<SubjectResult, String>);
+
+/// A subject's natural frequencies and response peak.
+type SubjectResult = (Vec<f64>, Option<(f64, f64)>);
 
 /// Subjects per parallel block: between two blocks `progress` is told how many are done.
 const BLOCK: usize = 8192;
@@ -321,11 +364,13 @@ const BLOCK: usize = 8192;
 /// thread) between blocks
 /// of subjects. A subject whose drawn parameters leave no stable equilibrium (a negative mass
 /// from a wide normal, say) is recorded in [`Population::failures`] and its frequencies are NaN.
+/// With `peak`, each subject's response peak is found as well.
 pub fn population(
     model: &dyn DynModel,
     variations: &[Variation],
     count: usize,
     seed: u64,
+    peak: Option<&PeakSearch>,
     progress: &mut dyn FnMut(usize),
 ) -> Result<Population, PopulationError> {
     if count == 0 || count > MAX_SUBJECTS {
@@ -349,8 +394,28 @@ pub fn population(
     }
     let base = model.parameter_values();
     // The number of modes, from the model as given (the last subject may fail, not this).
-    let modes = match frequencies(model) {
-        Ok(f) => f.len(),
+    if let Some(p) = peak {
+        let bad = |what: &str| Err(PopulationError::Range(format!("the peak search {what}")));
+        if p.freq_hz.len() < 3
+            || p.freq_hz.windows(2).any(|w| w[0] >= w[1])
+            || p.freq_hz.iter().any(|f| !(f.is_finite() && *f > 0.0))
+        {
+            return bad("needs at least 3 positive, ascending frequencies");
+        }
+        if p.input >= model.input_count() {
+            return bad("names an input the model does not have");
+        }
+        let in_range = match p.target {
+            PeakTarget::Coordinate(j) => j < model.dof(),
+            PeakTarget::Output(j) => j < model.outputs().len(),
+            PeakTarget::ApparentMass | PeakTarget::Impedance => true,
+        };
+        if !in_range {
+            return bad("names a coordinate or output the model does not have");
+        }
+    }
+    let modes = match subject(model, None) {
+        Ok((f, _)) => f.len(),
         Err(_) => model.dof() - model.constraint_count() - model.massless().len(),
     };
     if modes == 0 {
@@ -359,6 +424,7 @@ pub fn population(
     let dists: Vec<Distribution> = variations.iter().map(|v| v.distribution).collect();
     let mut values = Vec::with_capacity(count * dists.len());
     let mut freqs = Vec::with_capacity(count * modes);
+    let mut peaks = Vec::with_capacity(if peak.is_some() { count } else { 0 });
     let mut failures = Vec::new();
     let mut start = 0;
     while start < count {
@@ -376,22 +442,31 @@ pub fn population(
                     let result = m
                         .set_parameter_values(&p)
                         .map_err(|e| e.to_string())
-                        .and_then(|()| frequencies(m.as_ref()));
+                        .and_then(|()| subject(m.as_ref(), peak));
                     (drawn, result)
                 },
             )
             .collect();
         for (i, (drawn, result)) in (start..).zip(block) {
             values.extend(drawn);
+            let result = result.and_then(|(f, p)| {
+                if f.len() == modes {
+                    Ok((f, p))
+                } else {
+                    Err(format!("{} modes instead of {modes}", f.len()))
+                }
+            });
             match result {
-                Ok(f) if f.len() == modes => freqs.extend(f),
-                Ok(f) => {
-                    failures.push((i, format!("{} modes instead of {modes}", f.len())));
-                    freqs.extend(std::iter::repeat_n(f64::NAN, modes));
+                Ok((f, p)) => {
+                    freqs.extend(f);
+                    peaks.extend(p);
                 }
                 Err(why) => {
                     failures.push((i, why));
                     freqs.extend(std::iter::repeat_n(f64::NAN, modes));
+                    if peak.is_some() {
+                        peaks.push((f64::NAN, f64::NAN));
+                    }
                 }
             }
         }
@@ -407,6 +482,7 @@ pub fn population(
         modes,
         values,
         frequencies_hz: freqs,
+        peaks,
         failures,
     })
 }
@@ -420,12 +496,15 @@ fn draw(dists: &[Distribution], seed: u64, i: usize) -> Vec<f64> {
     dists.iter().map(|d| d.sample(&mut rng)).collect()
 }
 
-/// The natural frequencies (Hz, ascending) of `model` about its static equilibrium.
-fn frequencies(model: &dyn DynModel) -> Result<Vec<f64>, String> {
+/// The natural frequencies (Hz, ascending) of `model` about its static equilibrium, and the
+/// peak of `peak`'s response there.
+fn subject(model: &dyn DynModel, peak: Option<&PeakSearch>) -> Result<SubjectResult, String> {
     let n = model.dof();
     let guess = DynState::at_rest(&model.rest_guess(), model.input_count());
-    // A linear model's M and K are the same at every q: no equilibrium search needed.
-    let s = if model.structure().linear && model.constraint_count() == 0 {
+    // A linear model's M and K are the same at every q: no equilibrium search needed (unless
+    // an output, which may be nonlinear in q, is linearised about it).
+    let output_peak = matches!(peak, Some(p) if matches!(p.target, PeakTarget::Output(_)));
+    let s = if model.structure().linear && model.constraint_count() == 0 && !output_peak {
         guess
     } else {
         static_equilibrium(model, &guess).map_err(|e| e.to_string())?
@@ -441,10 +520,71 @@ fn frequencies(model: &dyn DynModel) -> Result<Vec<f64>, String> {
             .undamped
             .omega
     };
-    Ok(omega
+    let freqs = omega
         .into_iter()
         .map(|w| w / std::f64::consts::TAU)
-        .collect())
+        .collect();
+    let found = match peak {
+        None => None,
+        Some(p) => Some(find_peak(model, &s, &lin, p).map_err(|e| e.to_string())?),
+    };
+    Ok((freqs, found))
+}
+
+/// The peak of `p`'s response of the linearisation `lin` about `s` (see [`PeakSearch`]).
+fn find_peak(
+    model: &dyn DynModel,
+    s: &DynState,
+    lin: &crate::model::LinearSystem,
+    p: &PeakSearch,
+) -> Result<(f64, f64), String> {
+    use super::{Response, frequency_response, frequency_response_direct, output_response};
+    let response = match p.target {
+        PeakTarget::Coordinate(j) => Response::Transmissibility(j),
+        PeakTarget::Output(j) => {
+            output_response(model, s, j, p.input).map_err(|e| e.to_string())?
+        }
+        PeakTarget::ApparentMass => Response::ApparentMass,
+        PeakTarget::Impedance => Response::Impedance,
+    };
+    let h = frequency_response(lin, p.input, &response, &p.freq_hz).map_err(|e| e.to_string())?;
+    let mag = h.magnitude();
+    let best = (0..mag.len())
+        .max_by(|&a, &b| mag[a].total_cmp(&mag[b]))
+        .unwrap_or(0);
+    if best == 0 || best + 1 == mag.len() {
+        return Ok((p.freq_hz[best], mag[best]));
+    }
+    // Golden-section search of |H| on the bracket of the largest grid point, in log f.
+    let at = |f: f64| -> Result<f64, String> {
+        frequency_response_direct(lin, p.input, &response, &[f])
+            .map(|r| r.values[0].norm())
+            .map_err(|e| e.to_string())
+    };
+    let golden = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (p.freq_hz[best - 1].ln(), p.freq_hz[best + 1].ln());
+    let (mut x1, mut x2) = (b - golden * (b - a), a + golden * (b - a));
+    let (mut h1, mut h2) = (at(x1.exp())?, at(x2.exp())?);
+    while b - a > 1e-7 {
+        if h1 > h2 {
+            b = x2;
+            (x2, h2) = (x1, h1);
+            x1 = b - golden * (b - a);
+            h1 = at(x1.exp())?;
+        } else {
+            a = x1;
+            (x1, h1) = (x2, h2);
+            x2 = a + golden * (b - a);
+            h2 = at(x2.exp())?;
+        }
+    }
+    let (f, hmax) = if h1 > h2 { (x1, h1) } else { (x2, h2) };
+    // The grid point itself may stand higher than the refined search found (a flat top).
+    if mag[best] > hmax {
+        Ok((p.freq_hz[best], mag[best]))
+    } else {
+        Ok((f.exp(), hmax))
+    }
 }
 
 #[cfg(test)]

@@ -381,7 +381,7 @@ pub fn read(module: &ItemMod) -> syn::Result<ModelSource> {
     for item in items {
         if let Item::Const(c) = item {
             const_items.insert(c.ident.to_string(), c.clone());
-            if let Expr::Lit(l) = &*c.expr
+            if let Expr::Lit(l) = ungrouped(&c.expr)
                 && let Lit::Int(i) = &l.lit
                 // Constants that do not fit an i64 cannot be lengths: ignore them here.
                 && let Ok(v) = i.base10_parse::<i64>()
@@ -589,8 +589,20 @@ fn fields_of(item: ItemStruct, consts: &HashMap<String, i64>) -> syn::Result<Fie
     })
 }
 
+/// `e` without the invisible groups a `macro_rules!` expansion wraps its fragments in (and
+/// without parentheses): a model stamped out by a declarative macro reads like a written one.
+fn ungrouped(mut e: &Expr) -> &Expr {
+    loop {
+        match e {
+            Expr::Group(g) => e = &g.expr,
+            Expr::Paren(p) => e = &p.expr,
+            _ => return e,
+        }
+    }
+}
+
 fn array_len(e: &Expr, consts: &HashMap<String, i64>) -> syn::Result<usize> {
-    let v = match e {
+    let v = match ungrouped(e) {
         Expr::Lit(l) => match &l.lit {
             Lit::Int(i) => Some(i.base10_parse::<i64>()?),
             _ => None,
