@@ -27,6 +27,26 @@ type Frf = fn(
     &[f64],
 ) -> Result<biovib_core::analysis::FrequencyResponse, biovib_core::analysis::FrfError>;
 
+/// The median over `rounds` of the time of `calls` calls of `new` over that of `old`, run in
+/// turn (this machine's speed drifts within minutes; interleaving cancels the drift), printed.
+fn interleaved(what: &str, calls: usize, rounds: usize, old: &dyn Fn(), new: &dyn Fn()) {
+    let time = |f: &dyn Fn()| {
+        let start = std::time::Instant::now();
+        for _ in 0..calls {
+            f();
+        }
+        start.elapsed().as_secs_f64()
+    };
+    let mut ratios: Vec<f64> = (0..rounds).map(|_| time(new) / time(old)).collect();
+    ratios.sort_by(f64::total_cmp);
+    eprintln!(
+        "{what}, interleaved: median ratio {:.4} (quartiles {:.4}–{:.4})",
+        ratios[rounds / 2],
+        ratios[rounds / 4],
+        ratios[3 * rounds / 4]
+    );
+}
+
 fn sine(amplitude: f64, f: f64) -> [Signal; 1] {
     [Signal::Sines(vec![Sine {
         amplitude,
@@ -90,6 +110,16 @@ fn bench(c: &mut Criterion) {
         .linearize(&DynState::at_rest(&[0.0; 8], 1), &[0.0; 8])
         .unwrap();
     let freqs = sweep(1.0, 1000.0, 1000, true).unwrap();
+    let fr = |f: Frf, lin: &biovib_core::LinearSystem, j: usize| {
+        black_box(f(lin, 0, &Response::Transmissibility(j), &freqs).unwrap());
+    };
+    interleaved(
+        "hand-arm-8dof FRF, modal / direct",
+        10,
+        51,
+        &|| fr(frequency_response_direct, &lin, 5),
+        &|| fr(frequency_response, &lin, 5),
+    );
     let mut g = c.benchmark_group("response");
     // The modal superposition (the default for an undamped or proportionally damped model)
     // beside the direct solve at every frequency.
@@ -120,6 +150,13 @@ fn bench(c: &mut Criterion) {
     let iso_lin = iso
         .linearize(&DynState::at_rest(&[0.0; 4], 1), &[0.0; 4])
         .unwrap();
+    interleaved(
+        "body-4dof-iso FRF, complex modes / direct",
+        10,
+        51,
+        &|| fr(frequency_response_direct, &iso_lin, 3),
+        &|| fr(frequency_response, &iso_lin, 3),
+    );
     for (name, f) in [
         ("complex modes", frequency_response as Frf),
         ("direct", frequency_response_direct as Frf),
@@ -202,6 +239,39 @@ fn bench(c: &mut Criterion) {
                 .unwrap()
             })
         });
+    }
+    let dynamic = Erased::<_, 8, 1>(hand_model);
+    for dt_out in [1e-3, 1e-2] {
+        let streamed = |method| {
+            let o = Options {
+                method,
+                t_end: 10.0,
+                dt_out,
+                ..Options::default()
+            };
+            let mut last = 0.0;
+            simulate_into(
+                &dynamic,
+                &sine(1e-3, 100.0),
+                &[0.0; 8],
+                &[0.0; 8],
+                &o,
+                &mut |_| {},
+                &mut |sample| {
+                    last = sample.q()[7];
+                    Ok(())
+                },
+            )
+            .unwrap();
+            black_box(last);
+        };
+        interleaved(
+            &format!("hand-arm-8dof 10 s every {dt_out} s, exact / Tsit45"),
+            1,
+            11,
+            &|| streamed(Method::Tsit45),
+            &|| streamed(Method::Exact),
+        );
     }
     for method in [
         Method::Exact,
