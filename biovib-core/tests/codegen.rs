@@ -3,11 +3,21 @@
 
 use biovib_core::codegen::expand;
 
-const SOURCES: [&str; 3] = [
-    include_str!("../../models/src/elbow_2dof.rs"),
-    include_str!("../../tests/common/test_models.rs"),
-    include_str!("../../tests/common/chain8.rs"),
-];
+/// The models expanded: the elbow, the test models, and the 8-link test chain (the module
+/// inside `pendulum_chain!`'s rule, its fragments filled in, as the derivation benchmark
+/// reads it).
+fn sources() -> [String; 3] {
+    let chain = include_str!("../../tests/common/chain8.rs");
+    let start = chain.find("#[lagrangian]").expect("the chain's module");
+    let end = chain.find("// end of the chain module").expect("its end");
+    [
+        include_str!("../../models/src/elbow_2dof.rs").to_string(),
+        include_str!("../../tests/common/test_models.rs").to_string(),
+        chain[start..end]
+            .replace("$name", "chain8")
+            .replace("$links", "8"),
+    ]
+}
 
 fn module_source(source: &str) -> proc_macro2::TokenStream {
     let file: syn::File = syn::parse_str(source).unwrap();
@@ -28,7 +38,7 @@ fn module_source(source: &str) -> proc_macro2::TokenStream {
 /// iteration order differs from one to the next).
 #[test]
 fn expansion_is_deterministic() {
-    for source in SOURCES {
+    for source in &sources() {
         let a = expand(Default::default(), module_source(source))
             .unwrap()
             .to_string();
