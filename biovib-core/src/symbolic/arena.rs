@@ -29,7 +29,10 @@ pub const MAX_NODES: usize = 5_000_000;
 #[derive(Default, Clone)]
 pub struct Arena {
     nodes: Vec<Node>,
-    interned: HashMap<Node, Id>,
+    /// The symbols each node depends on (see [`Dependencies`]), parallel to `nodes`.
+    dependencies: Vec<Dependencies>,
+    /// The nodes by content: ids, hashed and compared through `nodes` (no second copy).
+    interned: hashbrown::HashTable<Id>,
     symbols: Vec<Symbol>,
     symbol_by_name: HashMap<String, Sym>,
     symbol_by_kind: HashMap<SymbolKind, Sym>,
@@ -44,6 +47,37 @@ impl fmt::Debug for Arena {
             .field("nodes", &self.nodes.len())
             .field("symbols", &self.symbols.len())
             .finish()
+    }
+}
+
+/// The symbols an expression node depends on: one bit per symbol for the first
+/// [`Dependencies::EXACT`] symbols of the arena, one bit for "some later symbol" (so a model
+/// with more symbols stays correct, only less pruned).
+#[derive(Clone, Copy, Default, PartialEq, Eq, Debug)]
+pub(crate) struct Dependencies([u64; 5]);
+
+impl Dependencies {
+    /// Symbols tracked one by one.
+    pub(crate) const EXACT: usize = 256;
+
+    fn of(s: Sym) -> Dependencies {
+        let mut d = Dependencies::default();
+        let i = s.index().min(Self::EXACT);
+        d.0[i / 64] |= 1 << (i % 64);
+        d
+    }
+
+    fn union(self, other: Dependencies) -> Dependencies {
+        let mut d = self;
+        for (a, b) in d.0.iter_mut().zip(other.0) {
+            *a |= b;
+        }
+        d
+    }
+
+    fn contains(&self, s: Sym) -> bool {
+        let i = s.index().min(Self::EXACT);
+        self.0[i / 64] & (1 << (i % 64)) != 0
     }
 }
 
@@ -93,13 +127,47 @@ impl Arena {
     }
 
     pub(crate) fn intern(&mut self, node: Node) -> Id {
-        if let Some(&id) = self.interned.get(&node) {
+        use std::hash::BuildHasher;
+        let hasher = rustc_hash::FxBuildHasher;
+        let hash = hasher.hash_one(&node);
+        let nodes = &self.nodes;
+        if let Some(&id) = self.interned.find(hash, |id| nodes[id.index()] == node) {
             return id;
         }
         let id = Id(u32::try_from(self.nodes.len()).expect("more than 2^32 expression nodes"));
-        self.nodes.push(node.clone());
-        self.interned.insert(node, id);
+        let deps = self.dependencies_of(&node);
+        self.dependencies.push(deps);
+        self.nodes.push(node);
+        let nodes = &self.nodes;
+        self.interned
+            .insert_unique(hash, id, |id| hasher.hash_one(&nodes[id.index()]));
         id
+    }
+
+    /// The union of a new node's operands' dependencies (its symbol for a symbol node).
+    fn dependencies_of(&self, node: &Node) -> Dependencies {
+        let of = |id: &Id| self.dependencies[id.index()];
+        match node {
+            Node::Num(_) => Dependencies::default(),
+            Node::Sym(s) => Dependencies::of(*s),
+            Node::Add(ops) | Node::Mul(ops) => ops
+                .iter()
+                .fold(Dependencies::default(), |d, o| d.union(of(o))),
+            Node::Pow(a, b)
+            | Node::Max(a, b)
+            | Node::Min(a, b)
+            | Node::Cmp(_, a, b)
+            | Node::And(a, b)
+            | Node::Or(a, b) => of(a).union(of(b)),
+            Node::Fun(_, a) | Node::Not(a) => of(a),
+            Node::If(c, a, b) => of(c).union(of(a)).union(of(b)),
+        }
+    }
+
+    /// Whether `id` may depend on `s` (exact for the first [`Dependencies::EXACT`] symbols,
+    /// conservative beyond): the derivatives skip the subexpressions that do not.
+    pub(crate) fn depends(&self, id: Id, s: Sym) -> bool {
+        self.dependencies[id.index()].contains(s)
     }
 
     // ----- symbols -------------------------------------------------------------------------

@@ -10,35 +10,70 @@ impl Arena {
     /// `sign(x)·x'`. At the switching points these are one-sided derivatives, as any
     /// numerical code would compute them.
     pub fn diff(&mut self, e: Id, s: Sym) -> Id {
+        let zero = self.zero();
+        if !self.depends(e, s) {
+            return zero;
+        }
         if let Some(&d) = self.derivatives.get(&(e, s)) {
             return d;
         }
-        // Differentiate operands first, bottom up, so deep expressions do not recurse deeply.
-        for id in self.topological(&[e]) {
-            if !self.derivatives.contains_key(&(id, s)) {
-                let d = self.diff_node(id, s);
-                self.derivatives.insert((id, s), d);
-            }
+        // Differentiate operands first, bottom up, so deep expressions do not recurse deeply;
+        // only the subexpressions that depend on `s` and are not differentiated yet are
+        // visited (the others' derivatives are zero or known).
+        for id in self.needing_derivative(e, s) {
+            let d = self.diff_node(id, s, zero);
+            self.derivatives.insert((id, s), d);
         }
         self.derivatives[&(e, s)]
     }
 
-    fn d(&self, id: Id, s: Sym) -> Id {
-        self.derivatives[&(id, s)]
+    /// The subexpressions of `e` that depend on `s` and have no derivative by `s` yet, operands
+    /// before the nodes that use them.
+    fn needing_derivative(&self, e: Id, s: Sym) -> Vec<Id> {
+        let wanted = |id: Id| self.depends(id, s) && !self.derivatives.contains_key(&(id, s));
+        let mut seen = rustc_hash::FxHashSet::default();
+        let mut order = Vec::new();
+        let mut stack = vec![(e, false)];
+        while let Some((id, expanded)) = stack.pop() {
+            if expanded {
+                order.push(id);
+                continue;
+            }
+            if !seen.insert(id) {
+                continue;
+            }
+            stack.push((id, true));
+            for c in self.children(id).into_iter().rev() {
+                if wanted(c) && !seen.contains(&c) {
+                    stack.push((c, false));
+                }
+            }
+        }
+        order
     }
 
-    fn diff_node(&mut self, id: Id, s: Sym) -> Id {
+    /// The derivative of operand `id` by `s`: zero when it does not depend on `s`, else the
+    /// one computed before it.
+    fn d(&self, id: Id, s: Sym, zero: Id) -> Id {
+        if self.depends(id, s) {
+            self.derivatives[&(id, s)]
+        } else {
+            zero
+        }
+    }
+
+    fn diff_node(&mut self, id: Id, s: Sym, zero: Id) -> Id {
         match self.node(id).clone() {
             Node::Num(_) => self.zero(),
             Node::Sym(t) => self.boolean(t == s),
             Node::Add(ops) => {
-                let ds: Vec<Id> = ops.iter().map(|&o| self.d(o, s)).collect();
+                let ds: Vec<Id> = ops.iter().map(|&o| self.d(o, s, zero)).collect();
                 self.add(ds)
             }
             Node::Mul(ops) => {
                 let mut terms = Vec::new();
                 for (i, &o) in ops.iter().enumerate() {
-                    let d = self.d(o, s);
+                    let d = self.d(o, s, zero);
                     if self.is_num(d, 0.0) {
                         continue;
                     }
@@ -49,8 +84,8 @@ impl Arena {
                 self.add(terms)
             }
             Node::Pow(b, e) => {
-                let db = self.d(b, s);
-                let de = self.d(e, s);
+                let db = self.d(b, s, zero);
+                let de = self.d(e, s, zero);
                 let mut terms = Vec::new();
                 if !self.is_num(db, 0.0) {
                     // e · b^(e−1) · b'
@@ -67,7 +102,7 @@ impl Arena {
                 self.add(terms)
             }
             Node::Fun(f, x) => {
-                let dx = self.d(x, s);
+                let dx = self.d(x, s, zero);
                 if self.is_num(dx, 0.0) {
                     return self.zero();
                 }
@@ -96,17 +131,17 @@ impl Arena {
                 self.mul([outer, dx])
             }
             Node::Max(a, b) => {
-                let (da, db) = (self.d(a, s), self.d(b, s));
+                let (da, db) = (self.d(a, s, zero), self.d(b, s, zero));
                 let c = self.cmp(CmpOp::Ge, a, b);
                 self.if_then_else(c, da, db)
             }
             Node::Min(a, b) => {
-                let (da, db) = (self.d(a, s), self.d(b, s));
+                let (da, db) = (self.d(a, s, zero), self.d(b, s, zero));
                 let c = self.cmp(CmpOp::Le, a, b);
                 self.if_then_else(c, da, db)
             }
             Node::If(c, a, b) => {
-                let (da, db) = (self.d(a, s), self.d(b, s));
+                let (da, db) = (self.d(a, s, zero), self.d(b, s, zero));
                 self.if_then_else(c, da, db)
             }
             // Conditions are piecewise constant.
