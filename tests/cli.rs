@@ -1421,6 +1421,23 @@ fn population_command() {
         .concat();
         expect_usage(&args, needle);
     }
+    // Peaks of an undamped model are its natural frequencies: said on stderr.
+    let out = biovib(&[
+        "population",
+        "hand-arm-8dof",
+        "--vary",
+        "k_16=normal(41220,4000)",
+        "--samples",
+        "5",
+        "--peak",
+        "transmissibility:x_5",
+        "--from",
+        "5",
+        "--to",
+        "50",
+    ]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("has no damping"));
     // A model without freedom fails with one line.
     let out = biovib(&[
         "population",

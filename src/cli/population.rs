@@ -113,9 +113,16 @@ impl PopulationArgs {
         let o = ctx.open(&self.model)?;
         let id = o.info.id.clone();
         let model = o.model.as_ref();
-        let nominal = crate::analysis::modal_analysis(model)
-            .map(|m| m.undamped.freq_hz)
+        let analysis = crate::analysis::modal_analysis(model)
             .map_err(|e| CliError::Failed(format!("{id} (preset {}): {e}", o.preset)))?;
+        if self.peak.is_some() && analysis.damped.is_none() {
+            eprintln!(
+                "warning: {id} has no damping: each peak is a natural frequency, and its \
+                 magnitude grows without bound as the search closes in (the modes give the \
+                 frequencies directly)"
+            );
+        }
+        let nominal = analysis.undamped.freq_hz;
         // The peak search: its response, unit and grid.
         let peak = match &self.peak {
             None => None,
