@@ -112,9 +112,6 @@ const ZERO_EIGENVALUE: f64 = 1e-10;
 
 /// Undamped modes of `K φ = ω² M φ`.
 pub fn undamped_modes(m: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<Modes, ModalError> {
-    if m.ncols() != m.nrows() || k.shape() != m.shape() {
-        return Err(ModalError::Shape);
-    }
     undamped_modes_of(m, k)
 }
 
@@ -131,6 +128,10 @@ where
     DefaultAllocator: Allocator<D, D> + Allocator<D> + Allocator<DimDiff<D, U1>>,
 {
     let n = m.nrows();
+    // Dynamic sizes may disagree (static ones cannot).
+    if m.ncols() != n || k.shape() != m.shape() {
+        return Err(ModalError::Shape);
+    }
     if n == 0 {
         return Ok(Modes {
             omega: Vec::new(),
@@ -179,6 +180,9 @@ where
     D: DimSub<U1>,
     DefaultAllocator: Allocator<D, D> + Allocator<D> + Allocator<DimDiff<D, U1>>,
 {
+    if m.ncols() != m.nrows() || k.shape() != m.shape() {
+        return Err(ModalError::Shape);
+    }
     if m.nrows() == 0 {
         return Ok(Vec::new());
     }
@@ -463,6 +467,16 @@ mod tests {
         for (a, b) in only.iter().zip(&fast.omega) {
             assert!((a - b).abs() <= 1e-12 * b, "{a} vs {b}");
         }
+        // Dynamic sizes that disagree are an error, not a panic.
+        let (m3, k2) = (
+            DMatrix::<f64>::identity(3, 3),
+            DMatrix::<f64>::identity(2, 2),
+        );
+        assert_eq!(undamped_modes_of(&m3, &k2).unwrap_err(), ModalError::Shape);
+        assert_eq!(
+            natural_frequencies_of(&m3, &k2).unwrap_err(),
+            ModalError::Shape
+        );
         let negative =
             nalgebra::SMatrix::<f64, 3, 3>::from_diagonal(&nalgebra::Vector3::new(0.5, -2.0, 7.0));
         assert_eq!(
