@@ -47,6 +47,26 @@ fn interleaved(what: &str, calls: usize, rounds: usize, old: &dyn Fn(), new: &dy
     );
 }
 
+/// The 8-DOF model under a 100 Hz, 1 mm sine from rest, every sample passed to a sink that
+/// keeps one number (the collecting `simulate` allocates four vectors per sample on top).
+fn streamed(model: &dyn DynModel, o: &Options) -> f64 {
+    let mut last = 0.0;
+    simulate_into(
+        model,
+        &sine(1e-3, 100.0),
+        &[0.0; 8],
+        &[0.0; 8],
+        o,
+        &mut |_| {},
+        &mut |sample| {
+            last = sample.q()[7];
+            Ok(())
+        },
+    )
+    .unwrap();
+    last
+}
+
 fn sine(amplitude: f64, f: f64) -> [Signal; 1] {
     [Signal::Sines(vec![Sine {
         amplitude,
@@ -197,34 +217,14 @@ fn bench(c: &mut Criterion) {
         };
         let r = simulate(&hand_model, &sine(1e-3, 100.0), [0.0; 8], [0.0; 8], &o).unwrap();
         eprintln!("hand-arm-8dof 10 s, 100 Hz, {method:?}: {:?}", r.statistics);
-        // The integration alone: every sample passed to a sink that keeps one number (the
-        // collecting `simulate` allocates four vectors per sample on top).
-        // Exact stepping costs per output, an adaptive method per step: both at 10 000 and
+        // The integration alone (`streamed`). Exact stepping costs per output, an adaptive method per step: both at 10 000 and
         // at 1 000 outputs.
         let dynamic = Erased::<_, 8, 1>(hand_model);
         for dt_out in [1e-3, 1e-2] {
             let o = Options { dt_out, ..o };
             g.bench_function(
                 format!("hand-arm-8dof 10 s at 100 Hz, {method:?}, streamed every {dt_out} s"),
-                |b| {
-                    b.iter(|| {
-                        let mut last = 0.0;
-                        simulate_into(
-                            black_box(&dynamic),
-                            &sine(1e-3, 100.0),
-                            &[0.0; 8],
-                            &[0.0; 8],
-                            &o,
-                            &mut |_| {},
-                            &mut |sample| {
-                                last = sample.q()[7];
-                                Ok(())
-                            },
-                        )
-                        .unwrap();
-                        last
-                    })
-                },
+                |b| b.iter(|| streamed(black_box(&dynamic), &o)),
             );
         }
         g.bench_function(format!("hand-arm-8dof 10 s at 100 Hz, {method:?}"), |b| {
@@ -242,35 +242,21 @@ fn bench(c: &mut Criterion) {
     }
     let dynamic = Erased::<_, 8, 1>(hand_model);
     for dt_out in [1e-3, 1e-2] {
-        let streamed = |method| {
+        let run = |method| {
             let o = Options {
                 method,
                 t_end: 10.0,
                 dt_out,
                 ..Options::default()
             };
-            let mut last = 0.0;
-            simulate_into(
-                &dynamic,
-                &sine(1e-3, 100.0),
-                &[0.0; 8],
-                &[0.0; 8],
-                &o,
-                &mut |_| {},
-                &mut |sample| {
-                    last = sample.q()[7];
-                    Ok(())
-                },
-            )
-            .unwrap();
-            black_box(last);
+            black_box(streamed(&dynamic, &o));
         };
         interleaved(
             &format!("hand-arm-8dof 10 s every {dt_out} s, exact / Tsit45"),
             1,
             11,
-            &|| streamed(Method::Tsit45),
-            &|| streamed(Method::Exact),
+            &|| run(Method::Tsit45),
+            &|| run(Method::Exact),
         );
     }
     for method in [
