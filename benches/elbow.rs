@@ -38,13 +38,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let mut acc = 0.0;
             for s in black_box(&states) {
-                let (m, f) = elbow_hand::mass_and_forcing(
+                let (m, f) = black_box(elbow_hand::mass_and_forcing(
                     black_box(&hand),
                     s.q.into(),
                     s.qd.into(),
                     s.u[0],
                     s.ud[0],
-                );
+                ));
                 acc += m[0][1] + f[0] + f[1];
             }
             acc
@@ -54,7 +54,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let mut acc = 0.0;
             for s in black_box(&states) {
-                let (m, f) = black_box(&model).mass_and_forcing(s);
+                let (m, f) = black_box(black_box(&model).mass_and_forcing(s));
                 acc += m[(0, 1)] + f[0] + f[1];
             }
             acc
@@ -64,8 +64,8 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let mut acc = 0.0;
             for s in black_box(&states) {
-                let m = black_box(&model).mass_matrix(s);
-                let f = black_box(&model).forcing(s);
+                let m = black_box(black_box(&model).mass_matrix(s));
+                let f = black_box(black_box(&model).forcing(s));
                 acc += m[(0, 1)] + f[0] + f[1];
             }
             acc

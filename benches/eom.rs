@@ -1,11 +1,17 @@
 //! M and f of N-link pendulum chains (N = 2, 4, 8, 16), the generated `mass_and_forcing` at 16
 //! states: the figures the peer comparison (`benches/peers/peers.py`) sets beside SymPy → CSE →
-//! C of the same chains at the same parameters and states.
+//! C of the same chains at the same parameters and states. Beside each, the same 16 states
+//! through `mass_and_forcing_batch` (SIMD lanes), and the ratio of the two timed interleaved.
 
 use std::hint::black_box;
 
 use biovib_core::{Lagrangian, State};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use nalgebra::{SMatrix, SVector};
+
+#[path = "common/interleaved.rs"]
+mod interleaved;
+use interleaved::interleaved;
 
 #[macro_use]
 #[path = "../tests/common/chain8.rs"]
@@ -39,16 +45,41 @@ macro_rules! bench_chain {
             g: 9.81,
         });
         let states = states::<$n>();
+        let scalar = || {
+            let mut sum = 0.0;
+            for s in &states {
+                let (m, f) = black_box(black_box(&model).mass_and_forcing(black_box(s)));
+                sum += m[(0, 0)] + f[0];
+            }
+            sum
+        };
+        let out = std::cell::RefCell::new(vec![(SMatrix::zeros(), SVector::zeros()); states.len()]);
+        let batched = || {
+            let mut out = out.borrow_mut();
+            black_box(&model)
+                .mass_and_forcing_batch(black_box(&states), &mut out)
+                .unwrap();
+            black_box(&mut *out);
+            out.iter().map(|(m, f)| m[(0, 0)] + f[0]).sum::<f64>()
+        };
+        interleaved(
+            concat!(stringify!($n), "-link chain, batched / scalar"),
+            2000,
+            101,
+            &|| {
+                black_box(scalar());
+            },
+            &|| {
+                black_box(batched());
+            },
+        );
         $g.bench_function(concat!(stringify!($n), "-link chain, M and f"), |b| {
-            b.iter(|| {
-                let mut sum = 0.0;
-                for s in &states {
-                    let (m, f) = black_box(&model).mass_and_forcing(black_box(s));
-                    sum += m[(0, 0)] + f[0];
-                }
-                sum
-            })
+            b.iter(scalar)
         });
+        $g.bench_function(
+            concat!(stringify!($n), "-link chain, M and f, batched"),
+            |b| b.iter(batched),
+        );
     }};
 }
 

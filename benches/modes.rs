@@ -11,6 +11,10 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use models::hand_arm_8dof::{Model, published};
 use nalgebra::{Cholesky, DMatrix, DVector, SVector};
 
+#[path = "common/interleaved.rs"]
+mod interleaved;
+use interleaved::interleaved;
+
 /// The general path as this crate had it: the same checks (finite, symmetric), `M = L Lᵀ`,
 /// `A = L⁻¹ K L⁻ᵀ`, one triangular solve and one vector per mode.
 fn baseline(m: &DMatrix<f64>, k: &DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
@@ -58,30 +62,16 @@ fn bench(c: &mut Criterion) {
     let lin = model.linearize(&s, &SVector::zeros());
     let d = lin.to_dynamic();
     let (m, k) = (d.m.clone(), d.k.clone());
-    // This machine's speed drifts within minutes: the ratio that matters is measured
-    // interleaved as well, 1000 calls of each in turn, 101 rounds, the median ratio printed.
-    let mut ratios: Vec<f64> = (0..101)
-        .map(|_| {
-            let time = |f: &dyn Fn()| {
-                let start = std::time::Instant::now();
-                for _ in 0..1000 {
-                    f();
-                }
-                start.elapsed().as_secs_f64()
-            };
-            let old = time(&|| {
-                black_box(baseline(black_box(&m), black_box(&k)));
-            });
-            let new = time(&|| {
-                black_box(undamped_modes_of(black_box(&lin.m), black_box(&lin.k)).unwrap());
-            });
-            new / old
-        })
-        .collect();
-    ratios.sort_by(f64::total_cmp);
-    eprintln!(
-        "static-size modes / baseline, interleaved: median {:.3} (quartiles {:.3}–{:.3})",
-        ratios[50], ratios[25], ratios[75]
+    interleaved(
+        "static-size modes / baseline",
+        1000,
+        101,
+        &|| {
+            black_box(baseline(black_box(&m), black_box(&k)));
+        },
+        &|| {
+            black_box(undamped_modes_of(black_box(&lin.m), black_box(&lin.k)).unwrap());
+        },
     );
     g.bench_function("eigen, baseline (Cholesky, dynamic sizes)", |b| {
         b.iter(|| baseline(black_box(&m), black_box(&k)))

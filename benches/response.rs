@@ -20,32 +20,16 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use models::{body_4dof_iso, hand_arm_8dof};
 use nalgebra::SVector;
 
+#[path = "common/interleaved.rs"]
+mod interleaved;
+use interleaved::interleaved;
+
 type Frf = fn(
     &biovib_core::LinearSystem,
     usize,
     &Response,
     &[f64],
 ) -> Result<biovib_core::analysis::FrequencyResponse, biovib_core::analysis::FrfError>;
-
-/// The median over `rounds` of the time of `calls` calls of `new` over that of `old`, run in
-/// turn (this machine's speed drifts within minutes; interleaving cancels the drift), printed.
-fn interleaved(what: &str, calls: usize, rounds: usize, old: &dyn Fn(), new: &dyn Fn()) {
-    let time = |f: &dyn Fn()| {
-        let start = std::time::Instant::now();
-        for _ in 0..calls {
-            f();
-        }
-        start.elapsed().as_secs_f64()
-    };
-    let mut ratios: Vec<f64> = (0..rounds).map(|_| time(new) / time(old)).collect();
-    ratios.sort_by(f64::total_cmp);
-    eprintln!(
-        "{what}, interleaved: median ratio {:.4} (quartiles {:.4}–{:.4})",
-        ratios[rounds / 2],
-        ratios[rounds / 4],
-        ratios[3 * rounds / 4]
-    );
-}
 
 /// The 8-DOF model under a 100 Hz, 1 mm sine from rest, every sample passed to a sink that
 /// keeps one number (the collecting `simulate` allocates four vectors per sample on top).

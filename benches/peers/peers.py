@@ -231,6 +231,8 @@ def machine(np, scipy, sp):
 # (bench target, criterion filter, directory under target/criterion, divisor to one call)
 CRITERION = {
     "chain": lambda n: ("eom", f"{n}-link chain", f"equations of motion, per state/{n}-link chain, M and f", 16),
+    "chain_batched": lambda n: ("eom", f"{n}-link chain",
+                                f"equations of motion, per state/{n}-link chain, M and f, batched", 16),
     "eigh": ("modes", "eigen", "hand-arm-8dof modes/eigen (static sizes)", 1),
     "frf": ("response", "FRF", "response/hand-arm-8dof FRF, 1000 frequencies (modal)", 1),
     "frf_direct": ("response", "FRF", "response/hand-arm-8dof FRF, 1000 frequencies (direct)", 1),
@@ -304,13 +306,15 @@ def main():
           "C: median ns per call of a C-side clock_gettime loop)")
     if args.criterion:
         keys = {f"chain{r['links']}": CRITERION["chain"](r["links"]) for r in res["chain"]}
-        keys.update({k: v for k, v in CRITERION.items() if k != "chain"})
+        keys.update({f"chain_batched{r['links']}": CRITERION["chain_batched"](r["links"]) for r in res["chain"]})
+        keys.update({k: v for k, v in CRITERION.items() if not k.startswith("chain")})
         ns = criterion_ns(keys)
         res["criterion_ns"] = ns
         print("\nbiovib (criterion medians, this run) beside the peers; ratio = biovib / peer")
         for r in res["chain"]:
-            b = ns[f"chain{r['links']}"]
-            print(f"  {r['links']:2d}-link chain M+f: {b:9.1f} ns vs C {r['eval_ns']:9.1f} ns   ratio {b / r['eval_ns']:.2f}")
+            b, w = ns[f"chain{r['links']}"], ns[f"chain_batched{r['links']}"]
+            print(f"  {r['links']:2d}-link chain M+f: {b:9.1f} ns vs C {r['eval_ns']:9.1f} ns   ratio {b / r['eval_ns']:.2f}"
+                  f"   (batched {w:8.1f} ns, ratio {w / r['eval_ns']:.2f})")
         pairs = [("hand-arm-8dof modes (static sizes) vs eigh", ns["eigh"] / 1e3, lin["eigh_us"], "µs"),
                  ("FRF 1000 pts, modal vs numpy loop", ns["frf"] / 1e6, lin["frf_loop_us"] / 1e3, "ms"),
                  ("FRF 1000 pts, direct vs numpy loop", ns["frf_direct"] / 1e6, lin["frf_loop_us"] / 1e3, "ms"),

@@ -32,6 +32,7 @@
 
 pub mod equations;
 pub mod lagrange;
+pub mod lanes;
 pub mod scalar;
 pub mod symbolic;
 pub mod units;
@@ -40,6 +41,7 @@ pub mod units;
 pub mod analysis;
 #[cfg(feature = "numerics")]
 pub mod catalog;
+
 #[cfg(feature = "numerics")]
 pub mod model;
 

@@ -10,6 +10,7 @@ use nalgebra::{
 };
 
 use crate::equations::EquationText;
+use crate::lanes::LANES;
 
 /// Where a model is evaluated: time, coordinates, velocities and the inputs with their first
 /// two derivatives. SI units throughout (m or rad, m/s or rad/s, …, s).
@@ -555,6 +556,49 @@ pub trait Lagrangian<const N: usize, const NU: usize>:
 
     /// M and f together, sharing their common subexpressions.
     fn mass_and_forcing(&self, s: &State<N, NU>) -> (SMatrix<f64, N, N>, SVector<f64, N>);
+
+    /// [`mass_and_forcing`](Self::mass_and_forcing) at [`LANES`] states at once, into `out`.
+    ///
+    /// Generated models evaluate their tape on [`Lanes`](crate::lanes::Lanes) (SIMD
+    /// arithmetic and a vectorised sine and cosine), agreeing with the scalar call to a few
+    /// units in the last place; a tape with comparisons or selections, and this default,
+    /// evaluate the states one by one.
+    fn mass_and_forcing_lanes(
+        &self,
+        s: &[State<N, NU>; LANES],
+        out: &mut [(SMatrix<f64, N, N>, SVector<f64, N>); LANES],
+    ) {
+        for (s, out) in s.iter().zip(out) {
+            *out = self.mass_and_forcing(s);
+        }
+    }
+
+    /// M and f at every state of `states`, into `out` of the same length: groups of
+    /// [`LANES`] through [`mass_and_forcing_lanes`](Self::mass_and_forcing_lanes), the rest
+    /// one by one. For many states with one set of parameters (ensembles, grids, sampled
+    /// trajectories) this is the faster path.
+    fn mass_and_forcing_batch(
+        &self,
+        states: &[State<N, NU>],
+        out: &mut [(SMatrix<f64, N, N>, SVector<f64, N>)],
+    ) -> Result<(), ModelError> {
+        if out.len() != states.len() {
+            return Err(ModelError::WrongLength {
+                what: "the batch's outputs",
+                expected: states.len(),
+                got: out.len(),
+            });
+        }
+        let (groups, rest) = states.as_chunks::<LANES>();
+        let (out_groups, out_rest) = out.as_chunks_mut::<LANES>();
+        for (s, out) in groups.iter().zip(out_groups) {
+            self.mass_and_forcing_lanes(s, out);
+        }
+        for (s, out) in rest.iter().zip(out_rest) {
+            *out = self.mass_and_forcing(s);
+        }
+        Ok(())
+    }
 
     /// Forces driving the inputs, F_u, given the accelerations q̈ at `s`. N for a
     /// displacement input, N·m for a rotation.

@@ -294,3 +294,24 @@ fn presets_are_computed_as_rust_computes_them() {
     assert_eq!(c.presets[0].1[1], m2 * (0.468 * forearm).powi(2));
     assert_eq!(c.presets[0].1[15], std::f64::consts::FRAC_PI_2);
 }
+
+/// The chain's M and f get a batched (SIMD-lane) evaluation; a model whose forcing selects by
+/// a comparison keeps the trait's state-by-state default.
+#[test]
+fn batched_equations_are_emitted_when_the_tape_has_a_lane_form() {
+    let chain = &sources()[2];
+    let code = expand(Default::default(), module_source(chain))
+        .unwrap()
+        .to_string();
+    assert!(code.contains("fn mass_and_forcing_lanes"));
+    assert!(code.contains("Lanes :: splat"));
+    let selecting = "mod m { pub struct Params { pub k: f64 } pub struct Coords { pub x: f64 } \
+         pub fn kinetic(v: &Coords) -> f64 { 0.5 * v.x * v.x } \
+         pub fn potential(p: &Params, q: &Coords) -> f64 { \
+             if q.x > 0.0 { p.k * q.x * q.x } else { 0.5 * p.k * q.x * q.x } } }";
+    let code = expand(Default::default(), module_source(selecting))
+        .unwrap()
+        .to_string();
+    assert!(code.contains("fn mass_and_forcing ("), "{code}");
+    assert!(!code.contains("fn mass_and_forcing_lanes"));
+}

@@ -25,6 +25,32 @@ pub fn tape_code(
     tape: &Tape,
     load: &dyn Fn(Sym) -> TokenStream,
 ) -> (Vec<TokenStream>, Vec<TokenStream>) {
+    tape_code_with(tape, load, &float_literal)
+}
+
+/// True when every instruction of `tape` has a form on `biovib_core::lanes::Lanes`: no
+/// comparison, logic, selection or sign (their results are not numbers of a lane).
+pub fn lane_safe(tape: &Tape) -> bool {
+    tape.ops.iter().all(|op| {
+        !matches!(
+            op,
+            Op::Cmp(..)
+                | Op::And(..)
+                | Op::Or(..)
+                | Op::Not(..)
+                | Op::Select(..)
+                | Op::Fun(Fun::Sign, _)
+        )
+    })
+}
+
+/// [`tape_code`] with the constants written by `constant` (`Lanes::splat(c)` for the batched
+/// evaluation).
+pub fn tape_code_with(
+    tape: &Tape,
+    load: &dyn Fn(Sym) -> TokenStream,
+    constant: &dyn Fn(f64) -> TokenStream,
+) -> (Vec<TokenStream>, Vec<TokenStream>) {
     let cos_to_sin = tape.sin_cos_pairs();
     let sin_to_cos: HashMap<usize, usize> = cos_to_sin.iter().map(|(&c, &s)| (s, c)).collect();
     let mut operand: Vec<TokenStream> = Vec::with_capacity(tape.ops.len());
@@ -35,7 +61,7 @@ pub fn tape_code(
         let o = |s: usize| operand[s].clone();
         let rhs = match *op {
             Op::Const(c) => {
-                operand.push(float_literal(c));
+                operand.push(constant(c));
                 continue;
             }
             Op::Load(s) => {

@@ -1,14 +1,14 @@
 //! The `Model` type and its `Lagrangian` and `Energies` implementations, from the tapes.
 
 use proc_macro2::TokenStream;
-use quote::{format_ident, quote};
+use quote::{ToTokens, format_ident, quote};
 use syn::Path;
 
-use super::code::tape_code;
+use super::code::{lane_safe, tape_code, tape_code_with};
 use crate::codegen::Compiled;
-use crate::codegen::tokens::{matrix, usize_lit};
+use crate::codegen::tokens::{float_literal, matrix, usize_lit};
 use crate::lagrange::{LINEARIZATION_BLOCKS, Lowered, System};
-use crate::symbolic::{Sym, SymbolKind, Tape};
+use crate::symbolic::{Op, Sym, SymbolKind, Tape};
 
 /// How a tape's loads read the model: `p.field` for parameters, the state's vectors for the
 /// rest (`qdd` for accelerations).
@@ -242,6 +242,7 @@ pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream 
     let vec_n = quote!(#krate::nalgebra::SVector<f64, #nl>);
     let vec_nu = quote!(#krate::nalgebra::SVector<f64, #nul>);
     let mat_nn = quote!(#krate::nalgebra::SMatrix<f64, #nl, #nl>);
+    let lanes = lanes_method(c, lowered, krate);
     quote! {
         #constraint_methods
         #output_methods
@@ -273,6 +274,8 @@ pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream 
             (#joint_m, #joint_f)
         }
 
+        #lanes
+
         #[inline]
         fn input_forces(&self, s: &#state, qdd: &#vec_n) -> #vec_nu {
             let p = &self.params;
@@ -289,6 +292,89 @@ pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream 
                 phi_q: #krate::nalgebra::DMatrix::zeros(0, #nl),
                 phi_u: #krate::nalgebra::DMatrix::zeros(0, #nul),
             }
+        }
+    }
+}
+
+/// `mass_and_forcing_lanes`: the joint tape of M and f on `Lanes`, one state per lane. Each
+/// load is gathered (or, for a parameter, splat) once before the tape; a tape that is not
+/// [`lane_safe`] keeps the trait's state-by-state default.
+fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
+    let tape = &lowered.mass_and_forcing;
+    if !lane_safe(tape) {
+        return TokenStream::new();
+    }
+    let scalar_load = loader(c);
+    let lanes = quote!(#krate::lanes::Lanes);
+    let mut loaded: Vec<Sym> = tape
+        .ops
+        .iter()
+        .filter_map(|op| match op {
+            Op::Load(s) => Some(*s),
+            _ => None,
+        })
+        .collect();
+    loaded.sort_by_key(|s| s.index());
+    loaded.dedup();
+    let name = |s: Sym| format_ident!("ld{}", s.index());
+    let gathers = loaded.iter().map(|&s| {
+        let (id, value) = (name(s), scalar_load(s));
+        match c.system.kind_of(s) {
+            SymbolKind::Param(_) => quote!(let #id = #lanes::splat(#value);),
+            _ => {
+                let per_lane = (0..crate::lanes::LANES).map(|l| {
+                    let l = usize_lit(l);
+                    quote!({ let s = &s[#l]; #value })
+                });
+                quote!(let #id = #lanes::new([#(#per_lane),*]);)
+            }
+        }
+    });
+    let (stmts, outs) = tape_code_with(tape, &|s| name(s).into_token_stream(), &|v| {
+        let v = float_literal(v);
+        quote!(#lanes::splat(#v))
+    });
+    let n = lowered.n;
+    let upper = lowered.upper_len();
+    let at = |k: usize| {
+        let k = usize_lit(k);
+        quote!(o[#k][l])
+    };
+    let m = matrix(krate, n, n, &|i, j| at(lowered.upper_index(i, j)));
+    let f = matrix(krate, n, 1, &|i, _| at(upper + i));
+    let count = usize_lit(outs.len());
+    let (nl, nul) = (usize_lit(n), usize_lit(lowered.nu));
+    let state = quote!(#krate::State<#nl, #nul>);
+    let pair = quote!((
+        #krate::nalgebra::SMatrix<f64, #nl, #nl>,
+        #krate::nalgebra::SVector<f64, #nl>,
+    ));
+    quote! {
+        #[inline]
+        fn mass_and_forcing_lanes(
+            &self,
+            s: &[#state; #krate::lanes::LANES],
+            out: &mut [#pair; #krate::lanes::LANES],
+        ) {
+            struct Kernel<'a> {
+                model: &'a Model,
+                s: &'a [#state; #krate::lanes::LANES],
+                out: &'a mut [#pair; #krate::lanes::LANES],
+            }
+            impl #krate::lanes::LaneKernel for Kernel<'_> {
+                type Output = ();
+                #[inline(always)]
+                fn run(self) {
+                    let (p, s) = (&self.model.params, self.s);
+                    #(#gathers)*
+                    #(#stmts)*
+                    let o: [[f64; #krate::lanes::LANES]; #count] = [#(#outs.to_array()),*];
+                    for (l, out) in self.out.iter_mut().enumerate() {
+                        *out = (#m, #f);
+                    }
+                }
+            }
+            #krate::lanes::run_widest(Kernel { model: self, s, out })
         }
     }
 }
