@@ -138,8 +138,10 @@ def chain_case(sp, np, n, work, binary, repeats):
     ns = statistics.median(bench(reps) for _ in range(repeats))
     # check: the same state through the project's own engine (`biovib eval` on a model file)
     lib.eom(ptr(p), ptr(qs[3]), ptr(qds[3]), ptr(m_out), ptr(f_out))
+    # the module inside `pendulum_chain!`'s rule, its fragments filled in, as a model file
     model = (REPO / "tests/common/chain8.rs").read_text()
-    model = model[model.index("pub mod chain8"):].replace("LINKS: usize = 8", f"LINKS: usize = {n}")
+    model = model[model.index("pub mod $name"):model.index("// end of the chain module")]
+    model = model.replace("$name", f"chain{n}").replace("$links", str(n))
     model = model.rstrip()[:-1] + ("    #[preset]\n    pub fn bench() -> Params {\n        Params { "
         + ", ".join(f"{a}: [{PAR[a]}; LINKS]" for a in "mlkc") + f", g: {PAR['g']} }}\n    }}\n}}\n")
     (work / f"chain{n}.rs").write_text(model)

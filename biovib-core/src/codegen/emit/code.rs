@@ -54,8 +54,8 @@ pub fn tape_code_with(
     let cos_to_sin = tape.sin_cos_pairs();
     let sin_to_cos: HashMap<usize, usize> = cos_to_sin.iter().map(|(&c, &s)| (s, c)).collect();
     let mut operand: Vec<TokenStream> = Vec::with_capacity(tape.ops.len());
-    // Each instruction's temporaries and its assignment.
-    let mut assignments: Vec<(Vec<proc_macro2::Ident>, TokenStream)> = Vec::new();
+    // Each instruction's temporaries and its assignment, with the instruction's position.
+    let mut assignments: Vec<(usize, Vec<proc_macro2::Ident>, TokenStream)> = Vec::new();
     for (i, op) in tape.ops.iter().enumerate() {
         let t = format_ident!("t{}", i);
         let o = |s: usize| operand[s].clone();
@@ -79,6 +79,7 @@ pub fn tape_code_with(
                     let (ts, tc) = (format_ident!("t{}", sin), format_ident!("t{}", cos));
                     let x = o(x);
                     assignments.push((
+                        i,
                         vec![ts.clone(), tc.clone()],
                         quote!((#ts, #tc) = #x.sin_cos();),
                     ));
@@ -169,15 +170,49 @@ pub fn tape_code_with(
                 quote!(if #c { #a } else { #b })
             }
         };
-        assignments.push((vec![t.clone()], quote!(#t = #rhs;)));
+        assignments.push((i, vec![t.clone()], quote!(#t = #rhs;)));
         operand.push(quote!(#t));
     }
-    let mut stmts = Vec::with_capacity(assignments.len() + assignments.len() / 64 + 1);
-    for group in assignments.chunks(DECLARATION_GROUP) {
-        let names = group.iter().flat_map(|(names, _)| names);
+    let early = library_calls_and_their_operands(tape);
+    // A stable partition keeps each group in tape order, so every operand still comes first.
+    let (mut ordered, rest): (Vec<_>, Vec<_>) = assignments.into_iter().partition(|a| early[a.0]);
+    ordered.extend(rest);
+    let mut stmts = Vec::with_capacity(ordered.len() + ordered.len() / 64 + 1);
+    for group in ordered.chunks(DECLARATION_GROUP) {
+        let names = group.iter().flat_map(|(_, names, _)| names);
         stmts.push(quote!(let (#(#names,)*);));
-        stmts.extend(group.iter().map(|(_, assignment)| assignment.clone()));
+        stmts.extend(group.iter().map(|(_, _, assignment)| assignment.clone()));
     }
     let outputs = tape.outputs.iter().map(|&s| operand[s].clone()).collect();
     (stmts, outputs)
+}
+
+/// Marks the instructions that call the math library (`sin_cos`, `tan`, `exp`, `ln`, `tanh`,
+/// `powf`, `powi`) and everything their arguments need. The emitted code computes these first:
+/// a call clobbers every floating-point register, so each temporary alive across it is spilled
+/// to the stack and reloaded, and calls scattered through a tape make most temporaries cross
+/// one. Their arguments are mostly coordinates and parameters, so little else moves up.
+fn library_calls_and_their_operands(tape: &Tape) -> Vec<bool> {
+    let mut early: Vec<bool> = tape
+        .ops
+        .iter()
+        .map(|op| {
+            matches!(
+                op,
+                Op::Fun(
+                    Fun::Sin | Fun::Cos | Fun::Tan | Fun::Exp | Fun::Ln | Fun::Tanh,
+                    _
+                ) | Op::Powf(..)
+                    | Op::Powi(..)
+            )
+        })
+        .collect();
+    for i in (0..tape.ops.len()).rev() {
+        if early[i] {
+            for s in tape.ops[i].operands() {
+                early[s] = true;
+            }
+        }
+    }
+    early
 }
