@@ -39,6 +39,18 @@ pub struct Arena {
     pub(crate) derivatives: HashMap<(Id, Sym), Id>,
     pub(crate) expanded: HashMap<Id, Id>,
     pub(crate) factored: HashMap<Id, Id>,
+    /// Visit marks of [`Arena::topological`]: node i is seen in the current traversal when its
+    /// mark equals the traversal's number. Kept between calls, so that a traversal of a small
+    /// expression in a large arena costs its size, not the arena's (a flag per node, cleared
+    /// each call, dominated the emission of large models).
+    visits: std::cell::RefCell<Visits>,
+}
+
+/// See [`Arena::topological`].
+#[derive(Default, Clone)]
+struct Visits {
+    traversal: u32,
+    marks: Vec<u32>,
 }
 
 impl fmt::Debug for Arena {
@@ -629,7 +641,15 @@ impl Arena {
 
     /// Ids of all nodes reachable from `roots`, operands before users, each once.
     pub fn topological(&self, roots: &[Id]) -> Vec<Id> {
-        let mut seen = vec![false; self.nodes.len()];
+        let mut visits = self.visits.borrow_mut();
+        let Visits { traversal, marks } = &mut *visits;
+        *traversal = traversal.wrapping_add(1);
+        if *traversal == 0 {
+            marks.fill(0);
+            *traversal = 1;
+        }
+        let now = *traversal;
+        marks.resize(self.nodes.len(), 0);
         let mut order = Vec::new();
         let mut stack: Vec<(Id, bool)> = roots.iter().rev().map(|&r| (r, false)).collect();
         while let Some((id, expanded)) = stack.pop() {
@@ -637,14 +657,14 @@ impl Arena {
                 order.push(id);
                 continue;
             }
-            if seen[id.index()] {
+            if marks[id.index()] == now {
                 continue;
             }
-            seen[id.index()] = true;
+            marks[id.index()] = now;
             stack.push((id, true));
             let children = self.children(id);
             for &c in children.iter().rev() {
-                if !seen[c.index()] {
+                if marks[c.index()] != now {
                     stack.push((c, false));
                 }
             }

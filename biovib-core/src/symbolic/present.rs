@@ -130,13 +130,16 @@ impl Arena {
             }
             let mut keys: Vec<&(Id, Id, Id)> = found.keys().collect();
             keys.sort();
-            let mut replaced: Option<(usize, usize, Id)> = None;
-            'search: for key in keys {
+            // Every pair the identities take, in key order, each term in one pair at most (one
+            // pair per pass, rebuilding the sum each time, made a long sum quadratic).
+            let mut used = vec![false; ops.len()];
+            let mut contracted: Vec<Id> = Vec::new();
+            for key in keys {
                 let terms = &found[key];
                 for x in terms {
                     for y in terms {
                         let (&(i, ki, ci), &(j, kj, cj)) = (x, y);
-                        if i >= j {
+                        if i >= j || used[i] || used[j] {
                             continue;
                         }
                         let (rest, a, b) = *key;
@@ -162,23 +165,23 @@ impl Arena {
                             };
                             let h = self.fun(f, angle);
                             let k = self.num(c);
-                            let term = self.mul([k, rest, h]);
-                            replaced = Some((i, j, term));
-                            break 'search;
+                            contracted.push(self.mul([k, rest, h]));
+                            used[i] = true;
+                            used[j] = true;
                         }
                     }
                 }
             }
-            let Some((i, j, term)) = replaced else {
+            if contracted.is_empty() {
                 return current;
-            };
+            }
             let mut next: Vec<Id> = ops
                 .iter()
-                .enumerate()
-                .filter(|(k, _)| *k != i && *k != j)
-                .map(|(_, &t)| t)
+                .zip(&used)
+                .filter(|(_, used)| !**used)
+                .map(|(&t, _)| t)
                 .collect();
-            next.push(term);
+            next.extend(contracted);
             current = self.add(next);
         }
         current
