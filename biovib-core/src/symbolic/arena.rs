@@ -363,21 +363,24 @@ impl Arena {
             }
         }
         let mut constant = 0.0;
-        // (rest, coefficient), merged by rest below; insertion order keeps float sums deterministic.
-        let mut collected: Vec<(Id, f64)> = Vec::with_capacity(flat.len());
-        let mut position: HashMap<Id, usize> = HashMap::default();
+        // (rest, coefficient) of each term, then merged by rest: a stable sort keeps the terms
+        // of one rest in their order, so their coefficients add up as written (no map per
+        // call; most sums are short).
+        let mut terms: Vec<(Id, f64)> = Vec::with_capacity(flat.len());
         for t in flat {
             if let Some(v) = self.as_num(t) {
                 constant += v;
                 continue;
             }
             let (k, rest) = self.split_coefficient(t);
-            match position.get(&rest) {
-                Some(&i) => collected[i].1 += k,
-                None => {
-                    position.insert(rest, collected.len());
-                    collected.push((rest, k));
-                }
+            terms.push((rest, k));
+        }
+        terms.sort_by_key(|&(rest, _)| rest);
+        let mut collected: Vec<(Id, f64)> = Vec::with_capacity(terms.len());
+        for (rest, k) in terms {
+            match collected.last_mut() {
+                Some((last, sum)) if *last == rest => *sum += k,
+                _ => collected.push((rest, k)),
             }
         }
         let mut ops: Vec<Id> = Vec::with_capacity(collected.len() + 1);
@@ -416,8 +419,8 @@ impl Arena {
             }
         }
         let mut coefficient = 1.0;
-        let mut bases: Vec<(Id, Vec<Id>)> = Vec::with_capacity(flat.len());
-        let mut position: HashMap<Id, usize> = HashMap::default();
+        // (base, exponent) of each factor, then merged by base (a stable sort, as in `add`).
+        let mut powers: Vec<(Id, Id)> = Vec::with_capacity(flat.len());
         for f in flat {
             if let Some(v) = self.as_num(f) {
                 coefficient *= v;
@@ -427,25 +430,25 @@ impl Arena {
                 Node::Pow(b, e) => (*b, *e),
                 _ => (f, self.one()),
             };
-            match position.get(&base) {
-                Some(&i) => bases[i].1.push(exponent),
-                None => {
-                    position.insert(base, bases.len());
-                    bases.push((base, vec![exponent]));
-                }
-            }
+            powers.push((base, exponent));
         }
         if coefficient == 0.0 {
             return self.zero();
         }
-        let mut ops: Vec<Id> = Vec::with_capacity(bases.len() + 1);
+        powers.sort_by_key(|&(base, _)| base);
+        let mut ops: Vec<Id> = Vec::with_capacity(powers.len() + 1);
         let mut reflatten = false;
-        for (base, exponents) in bases {
-            let e = if exponents.len() == 1 {
-                exponents[0]
+        let mut at = 0;
+        while at < powers.len() {
+            let base = powers[at].0;
+            let run = powers[at..].iter().take_while(|(b, _)| *b == base).count();
+            let e = if run == 1 {
+                powers[at].1
             } else {
+                let exponents: Vec<Id> = powers[at..at + run].iter().map(|&(_, e)| e).collect();
                 self.add(exponents)
             };
+            at += run;
             let f = self.pow(base, e);
             match self.node(f) {
                 Node::Num(n) => coefficient *= n.value(),
