@@ -16,6 +16,8 @@ use std::f64::consts::TAU;
 
 use nalgebra::{Complex, DMatrix, DVector};
 
+use super::sparse_ldl::SparseLdl;
+
 use crate::model::LinearSystem;
 use crate::symbolic::format_number;
 
@@ -208,7 +210,11 @@ fn solve_in_place(a: &mut DMatrix<Complex<f64>>, b: &mut DVector<Complex<f64>>) 
 ///   `β_r = (V⁻¹ [0; M⁻¹ b(ω)])_r`, `d_r = iω − λ_r`.
 ///
 /// Where the modal terms cancel (far above the modes, at a coordinate the input reaches
-/// through others) a frequency is solved directly instead, as is every frequency of a model
+/// through others) a frequency is solved directly instead: for real modes by LDLᵀ in the
+/// model's sparsity without pivoting (a chain or tree of masses factors without fill; above
+/// the highest mode the real part of the dynamic stiffness is definite and this is stable,
+/// below it the solution is kept only when its backward error is ≤ 1e-13), else, and for
+/// complex modes, by pivoted elimination of the dense system. So is every frequency of a model
 /// with constraints, a singular M, an ill-conditioned eigenbasis or fewer frequencies than
 /// coordinates. [`frequency_response_direct`] solves the dynamic stiffness at every frequency:
 /// the general path, and the oracle the modal paths are tested against.
@@ -366,8 +372,39 @@ impl ModalBasis {
                 [lin.f_u[(k, k)], lin.f_ud[(k, k)], lin.f_udd[(k, k)]],
             ),
         };
+        // Each term's numerator ρ_r β_r as a polynomial in s = iω (β and ρ are quadratics in
+        // s: −ω² = s²), its coefficients once for the sweep, and the highest degree in use.
+        let numerators: Vec<[Complex<f64>; 5]> = (0..modes)
+            .map(|r| {
+                let (rho, beta) = ([r0[r], r1[r], r2[r]], [p0[r], p1[r], p2[r]]);
+                let mut coefficients = [c(0.0, 0.0); 5];
+                for (a, rho) in rho.iter().enumerate() {
+                    for (b, beta) in beta.iter().enumerate() {
+                        coefficients[a + b] += rho * beta;
+                    }
+                }
+                coefficients
+            })
+            .collect();
+        let degree = (0..5)
+            .rev()
+            .find(|&d| numerators.iter().any(|n| n[d] != c(0.0, 0.0)))
+            .unwrap_or(0);
         let mut values = Vec::with_capacity(freq_hz.len());
-        // Frequencies where the modal terms cancel, solved directly afterwards, all at once.
+        // For real modes, the sparse factorisation's plan and the highest undamped ω², above
+        // which the dynamic stiffness' real part is negative definite. (For complex modes the
+        // cancelled frequencies are solved densely: at the lowest frequencies the apparent
+        // mass divides a force that cancels by ω², and the two solves' rounding there differs
+        // beyond 1e-10.)
+        let sparse = match &self.poles {
+            Poles::Real(p) => Some((
+                p.iter().map(|&(w2, _)| w2).fold(0.0, f64::max),
+                SparseLdl::new(&lin.k, &lin.m, &lin.c),
+            )),
+            Poles::Complex(_) => None,
+        };
+        let (mut x, mut b, mut work) = (vec![c(0.0, 0.0); n], vec![c(0.0, 0.0); n], Vec::new());
+        // Other frequencies where the modal terms cancel, solved directly afterwards.
         let mut cancelled = Vec::new();
         for &f in freq_hz {
             let w = TAU * f;
@@ -377,21 +414,46 @@ impl ModalBasis {
             // than the terms, and this frequency is solved directly instead. Sizes by
             // |re| + |im|, within √2 of the modulus (the limit has room for it).
             let mut size = value.l1_norm();
-            for r in 0..modes {
+            // z · iω without a full complex product.
+            let times_iw = |z: Complex<f64>| c(-z.im * w, z.re * w);
+            for (r, coefficients) in numerators.iter().enumerate() {
                 let denominator = match &self.poles {
                     Poles::Real(p) => c(p[r].0 + w2, w * p[r].1),
                     Poles::Complex(l) => iw - l[r],
                 };
-                if denominator == c(0.0, 0.0) {
+                let size_squared = denominator.norm_sqr();
+                if size_squared == 0.0 {
                     return Err(FrfError::Singular { freq_hz: f });
                 }
-                let beta = p0[r] + iw * p1[r] + p2[r] * w2;
-                let rho = r0[r] + iw * r1[r] + r2[r] * w2;
-                let term = rho * beta / denominator;
+                let numerator = coefficients[..degree]
+                    .iter()
+                    .rev()
+                    .fold(coefficients[degree], |acc, &k| times_iw(acc) + k);
+                let term = numerator * denominator.conj() / size_squared;
                 size += term.l1_norm();
                 value += term;
             }
             if size > self.limit * value.l1_norm() {
+                // LDLᵀ in the model's sparsity, without pivoting. Above the highest undamped
+                // mode the dynamic stiffness' real part is negative definite and that is
+                // stable; below it (near an antiresonance) the solution is kept when its
+                // residual shows the backward error of a pivoted solve.
+                if let Some((top, ldl)) = &sparse {
+                    for (i, (x, b)) in x.iter_mut().zip(b.iter_mut()).enumerate() {
+                        *b = c(
+                            lin.b_u[(i, k)] - w * w * lin.b_udd[(i, k)],
+                            w * lin.b_ud[(i, k)],
+                        );
+                        *x = *b;
+                    }
+                    if ldl.solve(&lin.k, &lin.m, &lin.c, w, &mut x, &mut work)
+                        && (w * w > *top
+                            || ldl.backward_error(&lin.k, &lin.m, &lin.c, w, &x, &b) <= 1e-13)
+                    {
+                        values.push(response_value(lin, input, response, w, &x));
+                        continue;
+                    }
+                }
                 cancelled.push(values.len());
                 values.push(value);
                 continue;
@@ -518,46 +580,60 @@ fn solve_direct(
         for r in 0..k {
             x[n + r] *= sigma;
         }
-        let value = match response {
-            Response::Transmissibility(j) => x[*j],
-            Response::Combination {
-                coefficients,
-                direct,
-            } => {
-                coefficients
-                    .iter()
-                    .enumerate()
-                    .map(|(j, c)| x[j] * *c)
-                    .sum::<Complex<f64>>()
-                    + c(*direct, 0.0)
-            }
-            Response::ApparentMass | Response::Impedance => {
-                let k = input;
-                let mut force = c(
-                    lin.f_u[(k, k)] - w * w * lin.f_udd[(k, k)],
-                    w * lin.f_ud[(k, k)],
-                );
-                for j in 0..n {
-                    force += c(
-                        lin.f_q[(k, j)] - w * w * lin.f_qdd[(k, j)],
-                        w * lin.f_qd[(k, j)],
-                    ) * x[j];
-                }
-                for r in 0..lin.constraint_count() {
-                    force -= x[n + r] * lin.phi_u[(r, k)];
-                }
-                match response {
-                    Response::ApparentMass => force / c(-w * w, 0.0),
-                    _ => force / c(0.0, w),
-                }
-            }
-        };
+        let value = response_value(lin, input, response, w, x.as_slice());
         values.push(value);
     }
     Ok(FrequencyResponse {
         freq_hz: freq_hz.to_vec(),
         values,
     })
+}
+
+/// The response at angular frequency `w` (rad/s) from the solution `x` of the dynamic
+/// stiffness (coordinates, then the multipliers of the constraints).
+fn response_value(
+    lin: &LinearSystem,
+    input: usize,
+    response: &Response,
+    w: f64,
+    x: &[Complex<f64>],
+) -> Complex<f64> {
+    let c = |re: f64, im: f64| Complex::new(re, im);
+    let n = lin.m.nrows();
+    match response {
+        Response::Transmissibility(j) => x[*j],
+        Response::Combination {
+            coefficients,
+            direct,
+        } => {
+            coefficients
+                .iter()
+                .enumerate()
+                .map(|(j, c)| x[j] * *c)
+                .sum::<Complex<f64>>()
+                + c(*direct, 0.0)
+        }
+        Response::ApparentMass | Response::Impedance => {
+            let k = input;
+            let mut force = c(
+                lin.f_u[(k, k)] - w * w * lin.f_udd[(k, k)],
+                w * lin.f_ud[(k, k)],
+            );
+            for j in 0..n {
+                force += c(
+                    lin.f_q[(k, j)] - w * w * lin.f_qdd[(k, j)],
+                    w * lin.f_qd[(k, j)],
+                ) * x[j];
+            }
+            for r in 0..lin.constraint_count() {
+                force -= x[n + r] * lin.phi_u[(r, k)];
+            }
+            match response {
+                Response::ApparentMass => force / c(-w * w, 0.0),
+                _ => force / c(0.0, w),
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -29,6 +29,7 @@ mod population;
 mod signals;
 #[cfg(feature = "ode")]
 mod simulate;
+mod sparse_ldl;
 mod state_space;
 mod sweep;
 mod weighting;

@@ -1,0 +1,282 @@
+//! The dynamic stiffness `Z(ω) = K − ω²M + iωC` solved by LDLᵀ without pivoting, in an
+//! elimination order that keeps the sparsity of the model.
+//!
+//! Lumped models of the body are chains and trees of masses: eliminating leaves first creates
+//! no fill, and a solve costs a few operations per coupling instead of the n³/3 of a dense
+//! factorisation. Without pivoting the factorisation is only safe where `Z`'s real part is
+//! definite; [`frequency_response`](super::frequency_response) uses it above the highest
+//! undamped mode (ω² > λ_max of (K, M), where `K − ω²M` is negative definite), exactly the
+//! band where the modal sum cancels and a direct solve is needed. A pivot that is not clearly
+//! non-zero makes [`SparseLdl::solve`] decline, and the caller solves densely.
+
+use nalgebra::Complex;
+use nalgebra::DMatrix;
+
+/// The elimination order and the filled pattern of `Z`, computed once for a sweep.
+#[derive(Debug, Clone)]
+pub(crate) struct SparseLdl {
+    /// Coordinate eliminated at each step.
+    order: Vec<usize>,
+    /// Step at which each coordinate is eliminated (the inverse of `order`).
+    step: Vec<usize>,
+    /// For each step p, the later steps coupled to it (after fill), ascending.
+    below: Vec<Vec<usize>>,
+    /// The structurally non-zero entries (i, j), i ≤ j, of K, M and C in coordinates.
+    entries: Vec<(usize, usize)>,
+}
+
+impl SparseLdl {
+    /// The minimum-degree order of the coupling graph of K, M and C (ties by index, so the
+    /// order is reproducible) and its fill.
+    pub(crate) fn new(k: &DMatrix<f64>, m: &DMatrix<f64>, c: &DMatrix<f64>) -> SparseLdl {
+        let n = k.nrows();
+        let coupled = |i: usize, j: usize| k[(i, j)] != 0.0 || m[(i, j)] != 0.0 || c[(i, j)] != 0.0;
+        let entries: Vec<(usize, usize)> = (0..n)
+            .flat_map(|i| (i..n).map(move |j| (i, j)))
+            .filter(|&(i, j)| coupled(i, j) || coupled(j, i) || i == j)
+            .collect();
+        let mut graph = vec![vec![false; n]; n];
+        for &(i, j) in &entries {
+            if i != j {
+                graph[i][j] = true;
+                graph[j][i] = true;
+            }
+        }
+        let mut eliminated = vec![false; n];
+        let mut order = Vec::with_capacity(n);
+        let mut neighbours_at_elimination = Vec::with_capacity(n);
+        for _ in 0..n {
+            let degree = |v: usize| (0..n).filter(|&u| !eliminated[u] && graph[v][u]).count();
+            let Some(v) = (0..n)
+                .filter(|&v| !eliminated[v])
+                .min_by_key(|&v| (degree(v), v))
+            else {
+                break;
+            };
+            let neighbours: Vec<usize> =
+                (0..n).filter(|&u| !eliminated[u] && graph[v][u]).collect();
+            for &a in &neighbours {
+                for &b in &neighbours {
+                    if a != b {
+                        graph[a][b] = true;
+                    }
+                }
+            }
+            eliminated[v] = true;
+            order.push(v);
+            neighbours_at_elimination.push(neighbours);
+        }
+        let mut step = vec![0; n];
+        for (p, &v) in order.iter().enumerate() {
+            step[v] = p;
+        }
+        let below = neighbours_at_elimination
+            .into_iter()
+            .map(|neighbours| {
+                let mut steps: Vec<usize> = neighbours.into_iter().map(|u| step[u]).collect();
+                steps.sort_unstable();
+                steps
+            })
+            .collect();
+        SparseLdl {
+            order,
+            step,
+            below,
+            entries,
+        }
+    }
+
+    /// Solves `Z(ω) x = rhs` in place (`rhs` becomes x; coordinates as in K). `work` is
+    /// scratch, reused between calls so that a sweep allocates once. Returns false, with `rhs` unspecified, when a pivot
+    /// is not clearly non-zero (|d| ≤ 1e-14 of Z's largest entry, or not finite).
+    pub(crate) fn solve(
+        &self,
+        k: &DMatrix<f64>,
+        m: &DMatrix<f64>,
+        c: &DMatrix<f64>,
+        w: f64,
+        rhs: &mut [Complex<f64>],
+        work: &mut Vec<Complex<f64>>,
+    ) -> bool {
+        let n = self.order.len();
+        let zero = Complex::new(0.0, 0.0);
+        work.clear();
+        work.resize(n * n + 2 * n, zero);
+        // Lower triangle in elimination steps: entry (r, q), r ≥ q, at r * n + q; then the
+        // pivots and the permuted right-hand side.
+        let (work, rest) = work.split_at_mut(n * n);
+        let (diagonal, y) = rest.split_at_mut(n);
+        let step = &self.step;
+        let mut scale: f64 = 0.0;
+        for &(i, j) in &self.entries {
+            let z = Complex::new(k[(i, j)] - w * w * m[(i, j)], w * c[(i, j)]);
+            scale = scale.max(z.l1_norm());
+            let (a, b) = (step[i].max(step[j]), step[i].min(step[j]));
+            work[a * n + b] = z;
+        }
+        for p in 0..n {
+            let d = work[p * n + p];
+            if d.l1_norm().partial_cmp(&(1e-14 * scale)) != Some(std::cmp::Ordering::Greater) {
+                return false;
+            }
+            let inverse = d.inv();
+            let below = &self.below[p];
+            for (x, &q) in below.iter().enumerate() {
+                let l_q = work[q * n + p] * inverse;
+                for &r in &below[x..] {
+                    let v = work[r * n + p];
+                    work[r * n + q] -= l_q * v;
+                }
+            }
+            for &q in below {
+                work[q * n + p] *= inverse;
+            }
+            diagonal[p] = d;
+        }
+        for (p, &v) in self.order.iter().enumerate() {
+            y[p] = rhs[v];
+        }
+        for p in 0..n {
+            let yp = y[p];
+            for &q in &self.below[p] {
+                y[q] -= work[q * n + p] * yp;
+            }
+        }
+        for (v, d) in y.iter_mut().zip(diagonal.iter()) {
+            *v /= *d;
+        }
+        for p in (0..n).rev() {
+            let mut s = y[p];
+            for &q in &self.below[p] {
+                s -= work[q * n + p] * y[q];
+            }
+            y[p] = s;
+        }
+        for (p, &v) in self.order.iter().enumerate() {
+            rhs[v] = y[p];
+        }
+        true
+    }
+
+    /// The normwise backward error of a solution `x` of `Z(ω) x = b`:
+    /// ‖Zx − b‖ / (‖Z‖‖x‖ + ‖b‖), in the ∞-norm with sizes by |re| + |im|. A solve by
+    /// pivoted elimination reaches a few units of rounding.
+    pub(crate) fn backward_error(
+        &self,
+        k: &DMatrix<f64>,
+        m: &DMatrix<f64>,
+        c: &DMatrix<f64>,
+        w: f64,
+        x: &[Complex<f64>],
+        b: &[Complex<f64>],
+    ) -> f64 {
+        let n = self.order.len();
+        let mut residual: Vec<Complex<f64>> = b.iter().map(|v| -v).collect();
+        let mut row_size = vec![0.0f64; n];
+        for &(i, j) in &self.entries {
+            let z = Complex::new(k[(i, j)] - w * w * m[(i, j)], w * c[(i, j)]);
+            residual[i] += z * x[j];
+            row_size[i] += z.l1_norm();
+            if i != j {
+                residual[j] += z * x[i];
+                row_size[j] += z.l1_norm();
+            }
+        }
+        let norm = |v: &[Complex<f64>]| v.iter().fold(0.0f64, |s, z| s.max(z.l1_norm()));
+        let z_norm = row_size.iter().fold(0.0f64, |s, &r| s.max(r));
+        let scale = z_norm * norm(x) + norm(b);
+        if scale > 0.0 {
+            norm(&residual) / scale
+        } else {
+            0.0
+        }
+    }
+
+    /// Operations of one factorisation (updates of the elimination), for tests and notes.
+    #[cfg(test)]
+    pub(crate) fn updates(&self) -> usize {
+        self.below.iter().map(|b| b.len() * (b.len() + 1) / 2).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DVector;
+
+    /// A star of five masses on a hub, the hub on a chain of two (the hand–arm model's
+    /// pattern), with damping between two leaves.
+    fn star() -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let n = 8;
+        let mut k = DMatrix::zeros(n, n);
+        let mut spring = |a: usize, b: usize, s: f64| {
+            k[(a, a)] += s;
+            k[(b, b)] += s;
+            k[(a, b)] -= s;
+            k[(b, a)] -= s;
+        };
+        for leaf in 0..5 {
+            spring(leaf, 5, 1e3 * (leaf as f64 + 1.0));
+        }
+        spring(5, 6, 4e4);
+        spring(6, 7, 2e5);
+        k[(7, 7)] += 1e5;
+        let m = DMatrix::from_diagonal(&DVector::from_fn(n, |i, _| 0.1 + 0.3 * i as f64));
+        let mut c = DMatrix::zeros(n, n);
+        c[(0, 0)] = 2.0;
+        c[(1, 1)] = 2.0;
+        c[(0, 1)] = -2.0;
+        c[(1, 0)] = -2.0;
+        (k, m, c)
+    }
+
+    #[test]
+    fn a_tree_factors_without_fill_and_solves_as_the_dense_system() {
+        let (k, m, c) = star();
+        let ldl = SparseLdl::new(&k, &m, &c);
+        // Leaves first: each step couples to one later step, the coupled leaves to two.
+        assert!(ldl.updates() <= 12, "{}", ldl.updates());
+        let mut work = Vec::new();
+        for w in [0.0, 3.0, 40.0, 700.0, 5000.0] {
+            let z = DMatrix::from_fn(8, 8, |i, j| {
+                Complex::new(k[(i, j)] - w * w * m[(i, j)], w * c[(i, j)])
+            });
+            let b = DVector::from_fn(8, |i, _| Complex::new(1.0 + i as f64, 0.5 - i as f64));
+            let mut x = b.as_slice().to_vec();
+            assert!(ldl.solve(&k, &m, &c, w, &mut x, &mut work));
+            let x = DVector::from_column_slice(&x);
+            let residual = (&z * &x - &b).camax();
+            let scale = z.camax() * x.camax() + b.camax();
+            assert!(
+                residual <= 1e-14 * scale,
+                "ω = {w}: residual {residual:e} of {scale:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_backward_error_of_a_solve_is_rounding_and_of_a_wrong_answer_is_not() {
+        let (k, m, c) = star();
+        let ldl = SparseLdl::new(&k, &m, &c);
+        let b: Vec<Complex<f64>> = (0..8).map(|i| Complex::new(1.0, i as f64)).collect();
+        let mut x = b.clone();
+        let mut work = Vec::new();
+        assert!(ldl.solve(&k, &m, &c, 50.0, &mut x, &mut work));
+        assert!(ldl.backward_error(&k, &m, &c, 50.0, &x, &b) <= 1e-15);
+        x[3] *= 1.0 + 1e-9;
+        assert!(ldl.backward_error(&k, &m, &c, 50.0, &x, &b) > 1e-13);
+    }
+
+    #[test]
+    fn a_zero_pivot_declines() {
+        let (k, m, c) = star();
+        let ldl = SparseLdl::new(&k, &m, &c);
+        // At ω² = k/m of the first eliminated row the first pivot vanishes.
+        let v = ldl.order[0];
+        let w = (k[(v, v)] / m[(v, v)]).sqrt();
+        let mut x = vec![Complex::new(1.0, 0.0); 8];
+        let mut work = Vec::new();
+        let c0 = DMatrix::zeros(8, 8);
+        assert!(!ldl.solve(&k, &m, &c0, w, &mut x, &mut work));
+    }
+}
