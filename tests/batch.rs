@@ -14,6 +14,17 @@ use proptest::prelude::*;
 
 pendulum_chain!(chain3, 3);
 
+/// The 8-link test chain with the benchmarks' parameters.
+fn eight_links() -> chain8::chain8::Model {
+    chain8::chain8::Model::new(chain8::chain8::Params {
+        m: [1.0; 8],
+        l: [0.3; 8],
+        k: [10.0; 8],
+        c: [0.5; 8],
+        g: 9.81,
+    })
+}
+
 /// Seven states (one group of [`LANES`] and a remainder) from the drawn numbers.
 fn states<const N: usize, const NU: usize>(draw: &[f64]) -> Vec<State<N, NU>> {
     (0..7)
@@ -114,13 +125,7 @@ proptest! {
             g: 9.81,
         });
         prop_assert!(worst_error(&three, &states(&draw)) <= TOLERANCE);
-        let eight = chain8::chain8::Model::new(chain8::chain8::Params {
-            m: [1.0; 8],
-            l: [0.3; 8],
-            k: [10.0; 8],
-            c: [0.5; 8],
-            g: 9.81,
-        });
+        let eight = eight_links();
         prop_assert!(worst_error(&eight, &states(&draw)) <= TOLERANCE);
     }
 }
@@ -160,13 +165,7 @@ fn outputs_of_another_length_are_refused() {
 /// which differs from the library in the last bit somewhere among many states.
 #[test]
 fn the_chain_takes_the_vectorised_path() {
-    let model = chain8::chain8::Model::new(chain8::chain8::Params {
-        m: [1.0; 8],
-        l: [0.3; 8],
-        k: [10.0; 8],
-        c: [0.5; 8],
-        g: 9.81,
-    });
+    let model = eight_links();
     let draw: Vec<f64> = (0..97).map(|i| (i as f64 * 0.37).sin()).collect();
     let mut differs = 0;
     for shift in 0..16 {

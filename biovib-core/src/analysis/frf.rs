@@ -16,7 +16,7 @@ use std::f64::consts::TAU;
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::sparse_ldl::SparseLdl;
+use super::sparse_ldl::{DynamicStiffness, SparseLdl};
 
 use crate::model::LinearSystem;
 use crate::symbolic::format_number;
@@ -396,10 +396,15 @@ impl ModalBasis {
         // cancelled frequencies are solved densely: at the lowest frequencies the apparent
         // mass divides a force that cancels by ω², and the two solves' rounding there differs
         // beyond 1e-10.)
+        let stiffness = DynamicStiffness {
+            k: &lin.k,
+            m: &lin.m,
+            c: &lin.c,
+        };
         let sparse = match &self.poles {
             Poles::Real(p) => Some((
                 p.iter().map(|&(w2, _)| w2).fold(0.0, f64::max),
-                SparseLdl::new(&lin.k, &lin.m, &lin.c),
+                SparseLdl::new(&stiffness),
             )),
             Poles::Complex(_) => None,
         };
@@ -446,9 +451,8 @@ impl ModalBasis {
                         );
                         *x = *b;
                     }
-                    if ldl.solve(&lin.k, &lin.m, &lin.c, w, &mut x, &mut work)
-                        && (w * w > *top
-                            || ldl.backward_error(&lin.k, &lin.m, &lin.c, w, &x, &b) <= 1e-13)
+                    if ldl.solve(&stiffness, w, &mut x, &mut work)
+                        && (w * w > *top || ldl.backward_error(&stiffness, w, &x, &b) <= 1e-13)
                     {
                         values.push(response_value(lin, input, response, w, &x));
                         continue;
@@ -539,6 +543,11 @@ fn solve_direct(
     let n = lin.m.nrows();
     let c = |re: f64, im: f64| Complex::new(re, im);
     let k = lin.constraint_count();
+    let stiffness = DynamicStiffness {
+        k: &lin.k,
+        m: &lin.m,
+        c: &lin.c,
+    };
     let mut a = DMatrix::from_element(n + k, n + k, c(0.0, 0.0));
     let mut x = DVector::from_element(n + k, c(0.0, 0.0));
     let phi_scale = lin.phi_q.amax();
@@ -548,7 +557,7 @@ fn solve_direct(
         let mut scale: f64 = 0.0;
         for i in 0..n {
             for j in 0..n {
-                a[(i, j)] = c(lin.k[(i, j)] - w * w * lin.m[(i, j)], w * lin.c[(i, j)]);
+                a[(i, j)] = stiffness.at(i, j, w);
                 scale = scale.max(a[(i, j)].l1_norm());
             }
             x[i] = c(

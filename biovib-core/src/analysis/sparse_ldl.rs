@@ -12,6 +12,24 @@
 use nalgebra::Complex;
 use nalgebra::DMatrix;
 
+/// K, M and C, whose `K − ω²M + iωC` is solved.
+#[derive(Clone, Copy)]
+pub(crate) struct DynamicStiffness<'a> {
+    /// Stiffness K.
+    pub k: &'a DMatrix<f64>,
+    /// Mass M.
+    pub m: &'a DMatrix<f64>,
+    /// Damping C.
+    pub c: &'a DMatrix<f64>,
+}
+
+impl DynamicStiffness<'_> {
+    /// Entry (i, j) at angular frequency `w` (rad/s).
+    pub(crate) fn at(&self, i: usize, j: usize, w: f64) -> Complex<f64> {
+        Complex::new(self.k[(i, j)] - w * w * self.m[(i, j)], w * self.c[(i, j)])
+    }
+}
+
 /// The elimination order and the filled pattern of `Z`, computed once for a sweep.
 #[derive(Debug, Clone)]
 pub(crate) struct SparseLdl {
@@ -28,7 +46,8 @@ pub(crate) struct SparseLdl {
 impl SparseLdl {
     /// The minimum-degree order of the coupling graph of K, M and C (ties by index, so the
     /// order is reproducible) and its fill.
-    pub(crate) fn new(k: &DMatrix<f64>, m: &DMatrix<f64>, c: &DMatrix<f64>) -> SparseLdl {
+    pub(crate) fn new(z: &DynamicStiffness) -> SparseLdl {
+        let DynamicStiffness { k, m, c } = *z;
         let n = k.nrows();
         let coupled = |i: usize, j: usize| k[(i, j)] != 0.0 || m[(i, j)] != 0.0 || c[(i, j)] != 0.0;
         let entries: Vec<(usize, usize)> = (0..n)
@@ -87,13 +106,12 @@ impl SparseLdl {
     }
 
     /// Solves `Z(ω) x = rhs` in place (`rhs` becomes x; coordinates as in K). `work` is
-    /// scratch, reused between calls so that a sweep allocates once. Returns false, with `rhs` unspecified, when a pivot
-    /// is not clearly non-zero (|d| ≤ 1e-14 of Z's largest entry, or not finite).
+    /// scratch, reused between calls so that a sweep allocates once. Returns false, with
+    /// `rhs` unspecified, when a pivot is not clearly non-zero (|d| ≤ 1e-14 of Z's largest
+    /// entry, or not finite).
     pub(crate) fn solve(
         &self,
-        k: &DMatrix<f64>,
-        m: &DMatrix<f64>,
-        c: &DMatrix<f64>,
+        z: &DynamicStiffness,
         w: f64,
         rhs: &mut [Complex<f64>],
         work: &mut Vec<Complex<f64>>,
@@ -109,10 +127,10 @@ impl SparseLdl {
         let step = &self.step;
         let mut scale: f64 = 0.0;
         for &(i, j) in &self.entries {
-            let z = Complex::new(k[(i, j)] - w * w * m[(i, j)], w * c[(i, j)]);
-            scale = scale.max(z.l1_norm());
+            let v = z.at(i, j, w);
+            scale = scale.max(v.l1_norm());
             let (a, b) = (step[i].max(step[j]), step[i].min(step[j]));
-            work[a * n + b] = z;
+            work[a * n + b] = v;
         }
         for p in 0..n {
             let d = work[p * n + p];
@@ -163,9 +181,7 @@ impl SparseLdl {
     /// pivoted elimination reaches a few units of rounding.
     pub(crate) fn backward_error(
         &self,
-        k: &DMatrix<f64>,
-        m: &DMatrix<f64>,
-        c: &DMatrix<f64>,
+        z: &DynamicStiffness,
         w: f64,
         x: &[Complex<f64>],
         b: &[Complex<f64>],
@@ -174,12 +190,12 @@ impl SparseLdl {
         let mut residual: Vec<Complex<f64>> = b.iter().map(|v| -v).collect();
         let mut row_size = vec![0.0f64; n];
         for &(i, j) in &self.entries {
-            let z = Complex::new(k[(i, j)] - w * w * m[(i, j)], w * c[(i, j)]);
-            residual[i] += z * x[j];
-            row_size[i] += z.l1_norm();
+            let v = z.at(i, j, w);
+            residual[i] += v * x[j];
+            row_size[i] += v.l1_norm();
             if i != j {
-                residual[j] += z * x[i];
-                row_size[j] += z.l1_norm();
+                residual[j] += v * x[i];
+                row_size[j] += v.l1_norm();
             }
         }
         let norm = |v: &[Complex<f64>]| v.iter().fold(0.0f64, |s, z| s.max(z.l1_norm()));
@@ -233,20 +249,23 @@ mod tests {
     #[test]
     fn a_tree_factors_without_fill_and_solves_as_the_dense_system() {
         let (k, m, c) = star();
-        let ldl = SparseLdl::new(&k, &m, &c);
+        let z = DynamicStiffness {
+            k: &k,
+            m: &m,
+            c: &c,
+        };
+        let ldl = SparseLdl::new(&z);
         // Leaves first: each step couples to one later step, the coupled leaves to two.
         assert!(ldl.updates() <= 12, "{}", ldl.updates());
         let mut work = Vec::new();
         for w in [0.0, 3.0, 40.0, 700.0, 5000.0] {
-            let z = DMatrix::from_fn(8, 8, |i, j| {
-                Complex::new(k[(i, j)] - w * w * m[(i, j)], w * c[(i, j)])
-            });
+            let dense = DMatrix::from_fn(8, 8, |i, j| z.at(i, j, w));
             let b = DVector::from_fn(8, |i, _| Complex::new(1.0 + i as f64, 0.5 - i as f64));
             let mut x = b.as_slice().to_vec();
-            assert!(ldl.solve(&k, &m, &c, w, &mut x, &mut work));
+            assert!(ldl.solve(&z, w, &mut x, &mut work));
             let x = DVector::from_column_slice(&x);
-            let residual = (&z * &x - &b).camax();
-            let scale = z.camax() * x.camax() + b.camax();
+            let residual = (&dense * &x - &b).camax();
+            let scale = dense.camax() * x.camax() + b.camax();
             assert!(
                 residual <= 1e-14 * scale,
                 "ω = {w}: residual {residual:e} of {scale:e}"
@@ -257,26 +276,41 @@ mod tests {
     #[test]
     fn the_backward_error_of_a_solve_is_rounding_and_of_a_wrong_answer_is_not() {
         let (k, m, c) = star();
-        let ldl = SparseLdl::new(&k, &m, &c);
+        let z = DynamicStiffness {
+            k: &k,
+            m: &m,
+            c: &c,
+        };
+        let ldl = SparseLdl::new(&z);
         let b: Vec<Complex<f64>> = (0..8).map(|i| Complex::new(1.0, i as f64)).collect();
         let mut x = b.clone();
         let mut work = Vec::new();
-        assert!(ldl.solve(&k, &m, &c, 50.0, &mut x, &mut work));
-        assert!(ldl.backward_error(&k, &m, &c, 50.0, &x, &b) <= 1e-15);
+        assert!(ldl.solve(&z, 50.0, &mut x, &mut work));
+        assert!(ldl.backward_error(&z, 50.0, &x, &b) <= 1e-15);
         x[3] *= 1.0 + 1e-9;
-        assert!(ldl.backward_error(&k, &m, &c, 50.0, &x, &b) > 1e-13);
+        assert!(ldl.backward_error(&z, 50.0, &x, &b) > 1e-13);
     }
 
     #[test]
     fn a_zero_pivot_declines() {
         let (k, m, c) = star();
-        let ldl = SparseLdl::new(&k, &m, &c);
+        let z = DynamicStiffness {
+            k: &k,
+            m: &m,
+            c: &c,
+        };
+        let ldl = SparseLdl::new(&z);
         // At ω² = k/m of the first eliminated row the first pivot vanishes.
         let v = ldl.order[0];
         let w = (k[(v, v)] / m[(v, v)]).sqrt();
         let mut x = vec![Complex::new(1.0, 0.0); 8];
         let mut work = Vec::new();
         let c0 = DMatrix::zeros(8, 8);
-        assert!(!ldl.solve(&k, &m, &c0, w, &mut x, &mut work));
+        let undamped = DynamicStiffness {
+            k: &k,
+            m: &m,
+            c: &c0,
+        };
+        assert!(!ldl.solve(&undamped, w, &mut x, &mut work));
     }
 }

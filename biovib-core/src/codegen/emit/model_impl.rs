@@ -8,7 +8,7 @@ use super::code::{lane_safe, tape_code, tape_code_with};
 use crate::codegen::Compiled;
 use crate::codegen::tokens::{float_literal, matrix, usize_lit};
 use crate::lagrange::{LINEARIZATION_BLOCKS, Lowered, System};
-use crate::symbolic::{Op, Sym, SymbolKind, Tape};
+use crate::symbolic::{Sym, SymbolKind, Tape};
 
 /// How a tape's loads read the model: `p.field` for parameters, the state's vectors for the
 /// rest (`qdd` for accelerations).
@@ -306,16 +306,7 @@ fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
     }
     let scalar_load = loader(c);
     let lanes = quote!(#krate::lanes::Lanes);
-    let mut loaded: Vec<Sym> = tape
-        .ops
-        .iter()
-        .filter_map(|op| match op {
-            Op::Load(s) => Some(*s),
-            _ => None,
-        })
-        .collect();
-    loaded.sort_by_key(|s| s.index());
-    loaded.dedup();
+    let loaded = tape.inputs();
     let name = |s: Sym| format_ident!("ld{}", s.index());
     let gathers = loaded.iter().map(|&s| {
         let (id, value) = (name(s), scalar_load(s));
