@@ -628,11 +628,11 @@ fn response_value(
                 lin.f_u[(k, k)] - w * w * lin.f_udd[(k, k)],
                 w * lin.f_ud[(k, k)],
             );
-            for j in 0..n {
+            for (j, x) in x[..n].iter().enumerate() {
                 force += c(
                     lin.f_q[(k, j)] - w * w * lin.f_qdd[(k, j)],
                     w * lin.f_qd[(k, j)],
-                ) * x[j];
+                ) * x;
             }
             for r in 0..lin.constraint_count() {
                 force -= x[n + r] * lin.phi_u[(r, k)];
