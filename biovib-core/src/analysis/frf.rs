@@ -434,7 +434,7 @@ impl ModalBasis {
                     .iter()
                     .rev()
                     .fold(coefficients[degree], |acc, &k| times_iw(acc) + k);
-                let term = numerator * denominator.conj() / size_squared;
+                let term = numerator * denominator.conj() * (1.0 / size_squared);
                 size += term.l1_norm();
                 value += term;
             }

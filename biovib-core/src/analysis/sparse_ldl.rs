@@ -35,12 +35,15 @@ impl DynamicStiffness<'_> {
 pub(crate) struct SparseLdl {
     /// Coordinate eliminated at each step.
     order: Vec<usize>,
-    /// Step at which each coordinate is eliminated (the inverse of `order`).
-    step: Vec<usize>,
     /// For each step p, the later steps coupled to it (after fill), ascending.
     below: Vec<Vec<usize>>,
     /// The structurally non-zero entries (i, j), i ≤ j, of K, M and C in coordinates.
     entries: Vec<(usize, usize)>,
+    /// For each entry, its index in the matrices' column-major storage and its place in the
+    /// factorisation's scratch (see [`SparseLdl::solve`]).
+    slots: Vec<(usize, usize)>,
+    /// Every place of the scratch the factorisation reads or writes (the filled pattern).
+    filled: Vec<usize>,
 }
 
 impl SparseLdl {
@@ -89,7 +92,7 @@ impl SparseLdl {
         for (p, &v) in order.iter().enumerate() {
             step[v] = p;
         }
-        let below = neighbours_at_elimination
+        let below: Vec<Vec<usize>> = neighbours_at_elimination
             .into_iter()
             .map(|neighbours| {
                 let mut steps: Vec<usize> = neighbours.into_iter().map(|u| step[u]).collect();
@@ -97,11 +100,29 @@ impl SparseLdl {
                 steps
             })
             .collect();
+        let place = |i: usize, j: usize| {
+            let (a, b) = (step[i].max(step[j]), step[i].min(step[j]));
+            a * n + b
+        };
+        let slots = entries
+            .iter()
+            .map(|&(i, j)| (i + j * n, place(i, j)))
+            .collect();
+        let mut filled: Vec<usize> = (0..n).map(|p| p * n + p).collect();
+        for (p, below) in below.iter().enumerate() {
+            for (x, &q) in below.iter().enumerate() {
+                filled.push(q * n + p);
+                filled.extend(below[x..].iter().map(|&r| r * n + q));
+            }
+        }
+        filled.sort_unstable();
+        filled.dedup();
         SparseLdl {
             order,
-            step,
             below,
             entries,
+            slots,
+            filled,
         }
     }
 
@@ -118,19 +139,24 @@ impl SparseLdl {
     ) -> bool {
         let n = self.order.len();
         let zero = Complex::new(0.0, 0.0);
-        work.clear();
-        work.resize(n * n + 2 * n, zero);
+        if work.len() != n * n + 2 * n {
+            work.clear();
+            work.resize(n * n + 2 * n, zero);
+        }
         // Lower triangle in elimination steps: entry (r, q), r ≥ q, at r * n + q; then the
-        // pivots and the permuted right-hand side.
+        // pivots and the permuted right-hand side. Only the filled pattern is ever touched.
         let (work, rest) = work.split_at_mut(n * n);
         let (diagonal, y) = rest.split_at_mut(n);
-        let step = &self.step;
+        for &at in &self.filled {
+            work[at] = zero;
+        }
+        let (k, m, c) = (z.k.as_slice(), z.m.as_slice(), z.c.as_slice());
+        let w2 = w * w;
         let mut scale: f64 = 0.0;
-        for &(i, j) in &self.entries {
-            let v = z.at(i, j, w);
+        for &(at, place) in &self.slots {
+            let v = Complex::new(k[at] - w2 * m[at], w * c[at]);
             scale = scale.max(v.l1_norm());
-            let (a, b) = (step[i].max(step[j]), step[i].min(step[j]));
-            work[a * n + b] = v;
+            work[place] = v;
         }
         for p in 0..n {
             let d = work[p * n + p];
