@@ -124,31 +124,6 @@ fn bench(c: &mut Criterion) {
         &|| fr(frequency_response_direct, &lin, 5),
         &|| fr(frequency_response, &lin, 5),
     );
-    let mut g = c.benchmark_group("response");
-    // The modal superposition (the default for an undamped or proportionally damped model)
-    // beside the direct solve at every frequency.
-    g.bench_function("hand-arm-8dof FRF, 1000 frequencies (modal)", |b| {
-        b.iter(|| {
-            frequency_response(
-                black_box(&lin),
-                0,
-                &Response::Transmissibility(5),
-                black_box(&freqs),
-            )
-            .unwrap()
-        })
-    });
-    g.bench_function("hand-arm-8dof FRF, 1000 frequencies (direct)", |b| {
-        b.iter(|| {
-            frequency_response_direct(
-                black_box(&lin),
-                0,
-                &Response::Transmissibility(5),
-                black_box(&freqs),
-            )
-            .unwrap()
-        })
-    });
     // A non-proportionally damped model: complex modes beside the direct solve.
     let iso = Erased::<_, 4, 1>(body_4dof_iso::Model::new(body_4dof_iso::published()));
     let iso_lin = iso
@@ -161,24 +136,43 @@ fn bench(c: &mut Criterion) {
         &|| fr(frequency_response_direct, &iso_lin, 3),
         &|| fr(frequency_response, &iso_lin, 3),
     );
-    for (name, f) in [
-        ("complex modes", frequency_response as Frf),
-        ("direct", frequency_response_direct as Frf),
+    let mut g = c.benchmark_group("response");
+    // The modal superposition (the default for an undamped or proportionally damped model;
+    // complex modes for the ISO body, whose damping couples its modes) beside the direct
+    // solve at every frequency.
+    for (model, lin, output, paths) in [
+        (
+            "hand-arm-8dof",
+            &lin,
+            5,
+            [
+                ("modal", frequency_response as Frf),
+                ("direct", frequency_response_direct as Frf),
+            ],
+        ),
+        (
+            "body-4dof-iso",
+            &iso_lin,
+            3,
+            [
+                ("complex modes", frequency_response as Frf),
+                ("direct", frequency_response_direct as Frf),
+            ],
+        ),
     ] {
-        g.bench_function(
-            format!("body-4dof-iso FRF, 1000 frequencies ({name})"),
-            |b| {
+        for (name, f) in paths {
+            g.bench_function(format!("{model} FRF, 1000 frequencies ({name})"), |b| {
                 b.iter(|| {
                     f(
-                        black_box(&iso_lin),
+                        black_box(lin),
                         0,
-                        &Response::Transmissibility(3),
+                        &Response::Transmissibility(output),
                         black_box(&freqs),
                     )
                     .unwrap()
                 })
-            },
-        );
+            });
+        }
     }
     g.sample_size(10);
     let hand_model = hand_arm_8dof::Model::new(hand_arm_8dof::published());

@@ -391,8 +391,8 @@ impl ModalBasis {
             .find(|&d| numerators.iter().any(|n| n[d] != c(0.0, 0.0)))
             .unwrap_or(0);
         let mut values = Vec::with_capacity(freq_hz.len());
-        // For real modes, the sparse factorisation's plan and the highest undamped ω², above
-        // which the dynamic stiffness' real part is negative definite. (For complex modes the
+        // For real modes, the highest undamped ω², above which the dynamic stiffness' real
+        // part is negative definite, and the sparse factorisation's plan. (For complex modes the
         // cancelled frequencies are solved densely: at the lowest frequencies the apparent
         // mass divides a force that cancels by ω², and the two solves' rounding there differs
         // beyond 1e-10.)
@@ -401,13 +401,11 @@ impl ModalBasis {
             m: &lin.m,
             c: &lin.c,
         };
-        let sparse = match &self.poles {
-            Poles::Real(p) => Some((
-                p.iter().map(|&(w2, _)| w2).fold(0.0, f64::max),
-                SparseLdl::new(&stiffness),
-            )),
+        let top = match &self.poles {
+            Poles::Real(p) => Some(p.iter().map(|&(w2, _)| w2).fold(0.0, f64::max)),
             Poles::Complex(_) => None,
         };
+        let mut ldl: Option<SparseLdl> = None;
         let (mut x, mut b, mut work) = (vec![c(0.0, 0.0); n], vec![c(0.0, 0.0); n], Vec::new());
         // Other frequencies where the modal terms cancel, solved directly afterwards.
         let mut cancelled = Vec::new();
@@ -443,16 +441,16 @@ impl ModalBasis {
                 // mode the dynamic stiffness' real part is negative definite and that is
                 // stable; below it (near an antiresonance) the solution is kept when its
                 // residual shows the backward error of a pivoted solve.
-                if let Some((top, ldl)) = &sparse {
+                if let Some(top) = top {
                     for (i, (x, b)) in x.iter_mut().zip(b.iter_mut()).enumerate() {
-                        *b = c(
-                            lin.b_u[(i, k)] - w * w * lin.b_udd[(i, k)],
-                            w * lin.b_ud[(i, k)],
-                        );
+                        *b = input_force(lin, input, i, w);
                         *x = *b;
                     }
+                    // Planned at the first cancelled frequency: most sweeps of few coordinates
+                    // never need it.
+                    let ldl = ldl.get_or_insert_with(|| SparseLdl::new(&stiffness));
                     if ldl.solve(&stiffness, w, &mut x, &mut work)
-                        && (w * w > *top || ldl.backward_error(&stiffness, w, &x, &b) <= 1e-13)
+                        && (w * w > top || ldl.backward_error(&stiffness, w, &x, &b) <= 1e-13)
                     {
                         values.push(response_value(lin, input, response, w, &x));
                         continue;
@@ -560,10 +558,7 @@ fn solve_direct(
                 a[(i, j)] = stiffness.at(i, j, w);
                 scale = scale.max(a[(i, j)].l1_norm());
             }
-            x[i] = c(
-                lin.b_u[(i, input)] - w * w * lin.b_udd[(i, input)],
-                w * lin.b_ud[(i, input)],
-            );
+            x[i] = input_force(lin, input, i, w);
         }
         // The constraint rows and the multipliers' columns, scaled like the dynamic
         // stiffness so that pivoting sees comparable sizes: the unknowns are Λ / σ.
@@ -596,6 +591,15 @@ fn solve_direct(
         freq_hz: freq_hz.to_vec(),
         values,
     })
+}
+
+/// Row `i` of the force the input drives, `b_u − ω² b_ü + iω b_u̇` of input `input`, at angular
+/// frequency `w` (rad/s).
+fn input_force(lin: &LinearSystem, input: usize, i: usize, w: f64) -> Complex<f64> {
+    Complex::new(
+        lin.b_u[(i, input)] - w * w * lin.b_udd[(i, input)],
+        w * lin.b_ud[(i, input)],
+    )
 }
 
 /// The response at angular frequency `w` (rad/s) from the solution `x` of the dynamic

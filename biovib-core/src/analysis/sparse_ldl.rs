@@ -272,14 +272,18 @@ mod tests {
         (k, m, c)
     }
 
+    fn stiffness<'a>(
+        k: &'a DMatrix<f64>,
+        m: &'a DMatrix<f64>,
+        c: &'a DMatrix<f64>,
+    ) -> DynamicStiffness<'a> {
+        DynamicStiffness { k, m, c }
+    }
+
     #[test]
     fn a_tree_factors_without_fill_and_solves_as_the_dense_system() {
         let (k, m, c) = star();
-        let z = DynamicStiffness {
-            k: &k,
-            m: &m,
-            c: &c,
-        };
+        let z = stiffness(&k, &m, &c);
         let ldl = SparseLdl::new(&z);
         // Leaves first: each step couples to one later step, the coupled leaves to two.
         assert!(ldl.updates() <= 12, "{}", ldl.updates());
@@ -302,11 +306,7 @@ mod tests {
     #[test]
     fn the_backward_error_of_a_solve_is_rounding_and_of_a_wrong_answer_is_not() {
         let (k, m, c) = star();
-        let z = DynamicStiffness {
-            k: &k,
-            m: &m,
-            c: &c,
-        };
+        let z = stiffness(&k, &m, &c);
         let ldl = SparseLdl::new(&z);
         let b: Vec<Complex<f64>> = (0..8).map(|i| Complex::new(1.0, i as f64)).collect();
         let mut x = b.clone();
@@ -320,11 +320,7 @@ mod tests {
     #[test]
     fn a_zero_pivot_declines() {
         let (k, m, c) = star();
-        let z = DynamicStiffness {
-            k: &k,
-            m: &m,
-            c: &c,
-        };
+        let z = stiffness(&k, &m, &c);
         let ldl = SparseLdl::new(&z);
         // At ω² = k/m of the first eliminated row the first pivot vanishes.
         let v = ldl.order[0];
@@ -332,11 +328,7 @@ mod tests {
         let mut x = vec![Complex::new(1.0, 0.0); 8];
         let mut work = Vec::new();
         let c0 = DMatrix::zeros(8, 8);
-        let undamped = DynamicStiffness {
-            k: &k,
-            m: &m,
-            c: &c0,
-        };
+        let undamped = stiffness(&k, &m, &c0);
         assert!(!ldl.solve(&undamped, w, &mut x, &mut work));
     }
 }
