@@ -32,6 +32,7 @@ mod simulate;
 mod sparse_ldl;
 mod state_space;
 mod sweep;
+mod symmetric_eigen;
 mod weighting;
 
 #[cfg(feature = "codegen")]

@@ -11,6 +11,7 @@
 //! first-order form with z's velocities eliminated (see `state_space`), i.e. the finite
 //! eigenvalues of the singular problem.
 
+use super::symmetric_eigen::symmetric_eigen;
 use nalgebra::allocator::Allocator;
 use nalgebra::{
     Cholesky, DMatrix, DefaultAllocator, Dim, DimDiff, DimSub, OMatrix, OVector, SymmetricEigen, U1,
@@ -140,15 +141,15 @@ where
         });
     }
     let (whitening, a) = standard_form(m, k)?;
-    let eig = SymmetricEigen::new(a);
+    let (values, vectors) = eigen(a, true);
     let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    order.sort_by(|&i, &j| values[i].total_cmp(&values[j]));
     let (rows, cols) = m.shape_generic();
     let mut shapes = OMatrix::<f64, D, D>::zeros_generic(rows, cols);
     let mut omega = Vec::with_capacity(n);
     for (col, &i) in order.iter().enumerate() {
-        omega.push(eig.eigenvalues[i]);
-        shapes.set_column(col, &eig.eigenvectors.column(i));
+        omega.push(values[i]);
+        shapes.set_column(col, &vectors.column(i));
     }
     stable_frequencies(&mut omega)?;
     whitening.restore(&mut shapes)?;
@@ -187,10 +188,34 @@ where
         return Ok(Vec::new());
     }
     let (_, a) = standard_form(m, k)?;
-    let mut omega: Vec<f64> = a.symmetric_eigenvalues().iter().copied().collect();
+    let mut omega: Vec<f64> = eigen(a, false).0.iter().copied().collect();
     omega.sort_by(f64::total_cmp);
     stable_frequencies(&mut omega)?;
     Ok(omega)
+}
+
+/// The eigenvalues (unordered) of the symmetric `a` and, with `vectors`, its unit
+/// eigenvectors as columns (otherwise scratch): the small-matrix solver of
+/// [`symmetric_eigen`], nalgebra's should that one not converge.
+fn eigen<D>(mut a: OMatrix<f64, D, D>, vectors: bool) -> (OVector<f64, D>, OMatrix<f64, D, D>)
+where
+    D: DimSub<U1>,
+    DefaultAllocator: Allocator<D, D> + Allocator<D> + Allocator<DimDiff<D, U1>>,
+{
+    let (rows, _) = a.shape_generic();
+    let mut values = OVector::<f64, D>::zeros_generic(rows, U1);
+    let mut off = OVector::<f64, D>::zeros_generic(rows, U1);
+    let lower = a.clone();
+    if symmetric_eigen(
+        a.as_mut_slice(),
+        values.as_mut_slice(),
+        off.as_mut_slice(),
+        vectors,
+    ) {
+        return (values, a);
+    }
+    let eig = SymmetricEigen::new(lower);
+    (eig.eigenvalues, eig.eigenvectors)
 }
 
 /// The change of coordinates and the standard problem's matrix.
@@ -205,10 +230,11 @@ where
     D: Dim,
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
-    if m.iter().any(|v| !v.is_finite()) {
+    // Folds without an early exit: these vectorise, and the matrices are small.
+    if !m.as_slice().iter().fold(true, |ok, v| ok & v.is_finite()) {
         return Err(ModalError::MassNotPositiveDefinite);
     }
-    if k.iter().any(|v| !v.is_finite()) {
+    if !k.as_slice().iter().fold(true, |ok, v| ok & v.is_finite()) {
         return Err(ModalError::NotFinite);
     }
     for (name, x) in [("mass", m), ("stiffness", k)] {
@@ -218,10 +244,10 @@ where
         }
     }
     let whitening = Whitening::of(m)?;
-    let mut a = whitening.apply(k)?;
-    a.fill_upper_triangle_with_lower_triangle();
+    // Only the lower triangle is exact, and only it is read by the eigen-solvers.
+    let a = whitening.apply(k)?;
     // An eigen-solver fed a non-finite matrix never converges: stop here instead.
-    if a.iter().any(|v| !v.is_finite()) {
+    if !a.as_slice().iter().fold(true, |ok, v| ok & v.is_finite()) {
         return Err(ModalError::Overflow);
     }
     Ok((whitening, a))
@@ -249,13 +275,14 @@ where
     DefaultAllocator: Allocator<D, D>,
 {
     let n = x.nrows();
+    let v = x.as_slice();
     let mut worst = 0.0f64;
     for j in 0..n {
         for i in j + 1..n {
-            worst = worst.max((x[(i, j)] - x[(j, i)]).abs());
+            worst = worst.max((v[i + j * n] - v[j + i * n]).abs());
         }
     }
-    worst / x.amax().max(f64::MIN_POSITIVE)
+    worst / v.iter().fold(f64::MIN_POSITIVE, |b, x| b.max(x.abs()))
 }
 
 /// The change of coordinates `v = Wᵀ φ` with `M = W Wᵀ` that turns `K φ = ω² M φ` into the
@@ -276,7 +303,14 @@ where
 {
     fn of(m: &OMatrix<f64, D, D>) -> Result<Self, ModalError> {
         let n = m.nrows();
-        let diagonal = (0..n).all(|j| (0..n).all(|i| i == j || m[(i, j)] == 0.0));
+        let entries = m.as_slice();
+        let diagonal = (0..n).all(|j| {
+            let column = &entries[j * n..(j + 1) * n];
+            column[..j]
+                .iter()
+                .chain(&column[j + 1..])
+                .all(|&v| v == 0.0)
+        });
         if diagonal {
             let d = m.map_diagonal(|v| v);
             if d.iter().any(|&v| v <= 0.0 || !v.is_finite()) {
