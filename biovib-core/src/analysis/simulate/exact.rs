@@ -77,13 +77,66 @@ fn harmonic_integral(lambda: C64, mu: C64, h: f64) -> C64 {
     }
 }
 
-/// One sine term of one input.
+/// One sine term of one input, at ω or (the conjugate half of a real input, see [`Stepped`])
+/// at −ω.
 struct Harmonic {
-    /// Angular frequency, rad/s.
+    /// Angular frequency, rad/s (negative for the conjugate half).
     omega: f64,
-    /// Modal forcing per unit of `e^{iωt}`: V⁻¹ G W.
+    /// Forcing of each stepped mode per unit of `e^{iωt}`.
     forcing: Vec<C64>,
 }
+
+/// A mode as it is stepped. A real state matrix has its complex eigenvalues in conjugate
+/// pairs (λ, λ̄) with conjugate eigenvectors (v, v̄), and the pair's contribution to the state
+/// is `Re(v z + v̄ z') = Re(v ζ)` with `ζ = z + z̄'`. So one coordinate ζ, obeying
+/// `ζ̇ = λ ζ + f + f̄'`, carries the pair: half the modes to step and to project, at the price
+/// of a second harmonic term (−ω, from the conjugate of the partner's forcing).
+#[derive(Clone, Copy)]
+struct Stepped {
+    /// Column of V (and row of V⁻¹) of the mode.
+    column: usize,
+    /// The conjugate partner folded into it, if any.
+    partner: Option<usize>,
+}
+
+/// The stepped modes: each complex eigenvalue with an exactly conjugate partner (eigenvalue
+/// and eigenvector, as a real eigen-solver returns them) folded into one; every other
+/// eigenvalue by itself (always correct, merely slower).
+fn stepped_modes(modal: &Modal) -> Vec<Stepped> {
+    let n = modal.lambda.len();
+    let mut taken = vec![false; n];
+    let mut stepped = Vec::with_capacity(n);
+    for j in 0..n {
+        if taken[j] {
+            continue;
+        }
+        taken[j] = true;
+        let lj = modal.lambda[j];
+        let partner = (lj.im != 0.0)
+            .then(|| {
+                (j + 1..n).find(|&k| {
+                    !taken[k]
+                        && modal.lambda[k] == lj.conj()
+                        && modal
+                            .v
+                            .column(k)
+                            .iter()
+                            .zip(modal.v.column(j).iter())
+                            .all(|(a, b)| *a == b.conj())
+                })
+            })
+            .flatten();
+        if let Some(k) = partner {
+            taken[k] = true;
+        }
+        stepped.push(Stepped { column: j, partner });
+    }
+    stepped
+}
+
+/// Steps between exact evaluations of the harmonic inputs' phase `e^{iωt}`; in between it
+/// advances by multiplication with `e^{iωh}` (one rounding per step: ≤ 64 ulps).
+const PHASE_ANCHOR: usize = 64;
 
 /// The coefficients `a₀ … a₅` of the quintic through `u, u̇, ü` at both ends of `[0, h]`.
 fn hermite(start: [f64; 3], end: [f64; 3], h: f64) -> [f64; 6] {
@@ -183,6 +236,7 @@ pub(crate) fn integrate(
     Ok(run(
         &balanced,
         &modal,
+        &stepped_modes(&modal),
         inputs,
         &y0,
         times,
@@ -191,9 +245,13 @@ pub(crate) fn integrate(
     ))
 }
 
+/// Steps the balanced system `ss` with eigenbasis `modal` through `modes` (from
+/// [`stepped_modes`], or every mode alone).
+#[allow(clippy::too_many_arguments)]
 fn run(
     ss: &StateSpace,
     modal: &Modal,
+    modes: &[Stepped],
     inputs: &[Signal],
     y0: &[f64],
     times: &OutputTimes,
@@ -203,11 +261,23 @@ fn run(
     let n2 = ss.a.nrows();
     let nu = inputs.len();
     let to_c = |m: &DMatrix<f64>| m.map(|x| C64::new(x, 0.0));
-    let h_modal = &modal.v_inv * to_c(&ss.g);
-    let h0: Vec<C64> = (&modal.v_inv * ss.g0.map(|x| C64::new(x, 0.0)))
+    let h_full = &modal.v_inv * to_c(&ss.g);
+    let h0_full = &modal.v_inv * ss.g0.map(|x| C64::new(x, 0.0));
+    let z0 = &modal.v_inv * DVector::from_iterator(n2, y0.iter().map(|&x| C64::new(x, 0.0)));
+    let ns = modes.len();
+    let paired = modes.iter().any(|m| m.partner.is_some());
+    // A stepped mode's row of a modal quantity: its own, plus the partner's conjugate.
+    let fold =
+        |own: C64, partner: Option<C64>| own + partner.map_or(C64::new(0.0, 0.0), |p| p.conj());
+    let h_modal = DMatrix::from_fn(ns, 3 * nu, |i, c| {
+        let m = modes[i];
+        fold(h_full[(m.column, c)], m.partner.map(|k| h_full[(k, c)]))
+    });
+    let h0: Vec<C64> = modes
         .iter()
-        .copied()
+        .map(|m| fold(h0_full[m.column], m.partner.map(|k| h0_full[k])))
         .collect();
+    let lambda: Vec<C64> = modes.iter().map(|m| modal.lambda[m.column]).collect();
 
     // Harmonic inputs, and the inputs that are stepped as polynomials.
     let mut harmonics = Vec::new();
@@ -223,14 +293,20 @@ fn run(
                     // u = A sin(ωt + φ) = Re(û e^{iωt}) with û = −i A e^{iφ}.
                     let uhat = C64::new(0.0, -s.amplitude) * C64::from_polar(1.0, s.phase_rad);
                     let wvec = [uhat, uhat * C64::new(0.0, w), uhat * (-w * w)];
-                    let forcing = (0..n2)
-                        .map(|i| {
-                            (0..3)
-                                .map(|d| h_modal[(i, d * nu + k)] * wvec[d])
-                                .sum::<C64>()
-                        })
-                        .collect();
+                    let of_row = |row: usize| {
+                        (0..3)
+                            .map(|d| h_full[(row, d * nu + k)] * wvec[d])
+                            .sum::<C64>()
+                    };
+                    let forcing = modes.iter().map(|m| of_row(m.column)).collect();
                     harmonics.push(Harmonic { omega: w, forcing });
+                    if paired {
+                        let forcing = modes
+                            .iter()
+                            .map(|m| m.partner.map_or(C64::new(0.0, 0.0), |p| of_row(p).conj()))
+                            .collect();
+                        harmonics.push(Harmonic { omega: -w, forcing });
+                    }
                 }
             }
             Signal::Sweep { from_hz, to_hz, .. } => {
@@ -251,16 +327,35 @@ fn run(
         f64::INFINITY
     };
 
-    let mut z: Vec<C64> = (&modal.v_inv
-        * DVector::from_iterator(n2, y0.iter().map(|&x| C64::new(x, 0.0))))
-    .iter()
-    .copied()
-    .collect();
+    let mut z: Vec<C64> = modes
+        .iter()
+        .map(|m| fold(z0[m.column], m.partner.map(|k| z0[k])))
+        .collect();
     let mut y = vec![0.0; n2];
-    // y = Re(V z) = Re V · Re z − Im V · Im z, with V split once into its parts (column-major,
-    // so that the inner loop runs down contiguous columns).
-    let v_re: Vec<f64> = modal.v.iter().map(|c| c.re).collect();
-    let v_im: Vec<f64> = modal.v.iter().map(|c| c.im).collect();
+    // y = Re(Σ v ζ) = Re V · Re ζ − Im V · Im ζ over the stepped modes' columns, V split once
+    // into its parts (column-major, so that the inner loop runs down contiguous columns).
+    let v_re: Vec<f64> = modes
+        .iter()
+        .flat_map(|m| {
+            modal
+                .v
+                .column(m.column)
+                .iter()
+                .map(|c| c.re)
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let v_im: Vec<f64> = modes
+        .iter()
+        .flat_map(|m| {
+            modal
+                .v
+                .column(m.column)
+                .iter()
+                .map(|c| c.im)
+                .collect::<Vec<_>>()
+        })
+        .collect();
     let emit = |z: &[C64], y: &mut [f64]| {
         y.fill(0.0);
         for ((zj, re), im) in z
@@ -292,13 +387,15 @@ fn run(
     let zero = C64::new(0.0, 0.0);
     let polynomial_forcing = !polynomial.is_empty() || h0.iter().any(|c| *c != zero);
     let mut cached_h: Option<f64> = None;
-    // Per step length: e^{λh}, the kernels p!·h^{p+1}·φ_{p+1}(λh) of the powers s^p, and each
-    // harmonic's modal forcing times its integral over the step.
-    let mut decay = vec![zero; n2];
-    let mut kernels = vec![[zero; 6]; n2];
-    let mut weights = vec![zero; n2 * nh];
+    // Per step length: e^{λh}, the kernels p!·h^{p+1}·φ_{p+1}(λh) of the powers s^p, each
+    // harmonic's modal forcing times its integral over the step, and its phase's advance.
+    let mut decay = vec![zero; ns];
+    let mut kernels = vec![[zero; 6]; ns];
+    let mut weights = vec![zero; ns * nh];
+    let mut advance = vec![zero; nh];
     let mut rotation = vec![zero; nh];
-    let mut d = vec![[zero; 6]; n2];
+    let mut since_anchor = PHASE_ANCHOR;
+    let mut d = vec![[zero; 6]; ns];
     let mut t = times.get(0);
     for i in 1..times.len() {
         let target = times.get(i);
@@ -322,8 +419,7 @@ fn run(
             // larger than the one the time grid itself carries.
             let ulps_of_t = 4.0 * f64::EPSILON * end.abs().max(t.abs());
             if cached_h.is_none_or(|c| (c - h).abs() > ulps_of_t) {
-                for i in 0..n2 {
-                    let lam = modal.lambda[i];
+                for (i, &lam) in lambda.iter().enumerate() {
                     let ph = phis(lam * h);
                     decay[i] = ph[0];
                     let mut hk = h;
@@ -338,7 +434,11 @@ fn run(
                             hm.forcing[i] * harmonic_integral(lam, C64::new(0.0, hm.omega), h);
                     }
                 }
+                for (a, hm) in advance.iter_mut().zip(&harmonics) {
+                    *a = C64::from_polar(1.0, hm.omega * h);
+                }
                 cached_h = Some(h);
+                since_anchor = PHASE_ANCHOR;
             }
             if polynomial_forcing {
                 // Polynomial coefficients of the modal forcing, per power of s.
@@ -369,24 +469,33 @@ fn run(
                     }
                 }
             }
-            for (k, hm) in harmonics.iter().enumerate() {
-                rotation[k] = C64::from_polar(1.0, hm.omega * t);
+            // e^{iωt} at the step's start: exact every PHASE_ANCHOR steps and after a change
+            // of step length, otherwise advanced from the previous step's.
+            if since_anchor == PHASE_ANCHOR {
+                for (r, hm) in rotation.iter_mut().zip(&harmonics) {
+                    *r = C64::from_polar(1.0, hm.omega * t);
+                }
+                since_anchor = 0;
             }
-            for i in 0..n2 {
-                let mut zi = decay[i] * z[i];
+            for (i, zi) in z.iter_mut().enumerate() {
+                let mut next = decay[i] * *zi;
                 if polynomial_forcing {
                     // ∫₀ʰ e^{λ(h−s)} s^p ds = p! h^{p+1} φ_{p+1}(λh); absent powers skipped.
                     for (c, kernel) in d[i].iter().zip(&kernels[i]) {
                         if *c != zero {
-                            zi += *c * *kernel;
+                            next += *c * *kernel;
                         }
                     }
                 }
                 for (w, r) in weights[i * nh..(i + 1) * nh].iter().zip(&rotation) {
-                    zi += *w * *r;
+                    next += *w * *r;
                 }
-                z[i] = zi;
+                *zi = next;
             }
+            for (r, a) in rotation.iter_mut().zip(&advance) {
+                *r *= *a;
+            }
+            since_anchor += 1;
             steps += 1;
             t = end;
         }
@@ -435,6 +544,114 @@ mod tests {
         for (x, e) in a.iter().zip(expect) {
             assert!((x - e).abs() < 1e-12, "{a:?}");
         }
+    }
+
+    /// The state matrix of three masses in a chain, k = 100 N/m, each mass damped to ground
+    /// by `c` (N s/m), m = 1 kg.
+    fn chain(c: f64) -> DMatrix<f64> {
+        let k = DMatrix::from_row_slice(
+            3,
+            3,
+            &[
+                200.0, -100.0, 0.0, -100.0, 200.0, -100.0, 0.0, -100.0, 100.0,
+            ],
+        );
+        let mut a = DMatrix::zeros(6, 6);
+        for i in 0..3 {
+            a[(i, i + 3)] = 1.0;
+            a[(i + 3, i + 3)] = -c;
+            for j in 0..3 {
+                a[(i + 3, j)] = -k[(i, j)];
+            }
+        }
+        a
+    }
+
+    #[test]
+    fn conjugate_pairs_fold_into_one_stepped_mode() {
+        // Underdamped: three pairs, three stepped modes.
+        let modal = Modal::new(&chain(0.5), MAX_CONDITION).unwrap();
+        let modes = stepped_modes(&modal);
+        assert_eq!(modes.len(), 3);
+        assert!(modes.iter().all(|m| m.partner.is_some()));
+        // Heavily damped: every eigenvalue real, each stepped alone.
+        let modal = Modal::new(&chain(100.0), MAX_CONDITION).unwrap();
+        assert!(modal.lambda.iter().all(|l| l.im == 0.0));
+        let modes = stepped_modes(&modal);
+        assert_eq!(modes.len(), 6);
+        // Every column appears once, as a mode or a partner.
+        let mut seen: Vec<usize> = modes
+            .iter()
+            .flat_map(|m| std::iter::once(m.column).chain(m.partner))
+            .collect();
+        seen.sort_unstable();
+        assert_eq!(seen, (0..6).collect::<Vec<_>>());
+    }
+
+    /// Folding the pairs changes the arithmetic, not the result: the chain under a sine on one
+    /// mass and a sampled force on another, every mode stepped alone against the pairs folded.
+    #[test]
+    fn folded_pairs_step_as_the_modes_alone() {
+        use crate::analysis::signals::{Samples, Sine};
+        let a = chain(0.5);
+        // Inputs: u₁ forces mass 1 (u̇, ü columns zero), u₂ forces mass 3; a constant load on 2.
+        let mut g = DMatrix::zeros(6, 6);
+        g[(3, 0)] = 1.0;
+        g[(5, 1)] = 1.0;
+        let mut g0 = DVector::zeros(6);
+        g0[4] = 0.3;
+        let ss = StateSpace {
+            a: a.clone(),
+            g,
+            g0,
+        };
+        let modal = Modal::new(&a, MAX_CONDITION).unwrap();
+        let alone: Vec<Stepped> = (0..6)
+            .map(|column| Stepped {
+                column,
+                partner: None,
+            })
+            .collect();
+        let folded = stepped_modes(&modal);
+        assert_eq!(folded.len(), 3);
+        let t: Vec<f64> = (0..=40).map(|i| 0.05 * i as f64).collect();
+        let y: Vec<f64> = t.iter().map(|t| (3.0 * t).sin() + 0.2 * t).collect();
+        let inputs = [
+            Signal::Sines(vec![Sine {
+                amplitude: 2.0,
+                frequency_hz: 1.7,
+                phase_rad: 0.4,
+            }]),
+            Signal::Samples(Samples::new(t, y).unwrap()),
+        ];
+        let times = OutputTimes::new(2.0, 0.013).unwrap();
+        let y0 = [0.01, -0.02, 0.005, 0.1, 0.0, -0.05];
+        let record = |modes: &[Stepped]| {
+            let mut out = Vec::new();
+            run(
+                &ss,
+                &modal,
+                modes,
+                &inputs,
+                &y0,
+                &times,
+                &mut |_| {},
+                &mut |_, y| {
+                    out.extend_from_slice(y);
+                    Ok(())
+                },
+            )
+            .unwrap();
+            out
+        };
+        let (x, y) = (record(&alone), record(&folded));
+        let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = x
+            .iter()
+            .zip(&y)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(worst <= 1e-14 * scale, "{worst:e} of {scale:e}");
+        assert!(x.len() == 6 * times.len() && scale > 0.01);
     }
 
     #[test]
