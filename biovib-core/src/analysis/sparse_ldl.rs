@@ -144,9 +144,10 @@ impl SparseLdl {
             work.resize(n * n + 2 * n, zero);
         }
         // Lower triangle in elimination steps: entry (r, q), r ≥ q, at r * n + q; then the
-        // pivots and the permuted right-hand side. Only the filled pattern is ever touched.
+        // pivots' inverses and the permuted right-hand side. Only the filled pattern is ever
+        // touched.
         let (work, rest) = work.split_at_mut(n * n);
-        let (diagonal, y) = rest.split_at_mut(n);
+        let (inverses, y) = rest.split_at_mut(n);
         for &at in &self.filled {
             work[at] = zero;
         }
@@ -175,7 +176,8 @@ impl SparseLdl {
             for &q in below {
                 work[q * n + p] *= inverse;
             }
-            diagonal[p] = d;
+            // The pivot's inverse, so that the solve below multiplies instead of dividing.
+            inverses[p] = inverse;
         }
         for (p, &v) in self.order.iter().enumerate() {
             y[p] = rhs[v];
@@ -186,8 +188,8 @@ impl SparseLdl {
                 y[q] -= work[q * n + p] * yp;
             }
         }
-        for (v, d) in y.iter_mut().zip(diagonal.iter()) {
-            *v /= *d;
+        for (v, inverse) in y.iter_mut().zip(inverses.iter()) {
+            *v *= *inverse;
         }
         for p in (0..n).rev() {
             let mut s = y[p];
