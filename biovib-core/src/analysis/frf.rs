@@ -16,6 +16,7 @@ use std::f64::consts::TAU;
 
 use nalgebra::{Complex, DMatrix, DVector};
 
+use super::high_frequency::HighFrequency;
 use super::sparse_ldl::{DynamicStiffness, SparseLdl};
 
 use crate::model::LinearSystem;
@@ -210,7 +211,10 @@ fn solve_in_place(a: &mut DMatrix<Complex<f64>>, b: &mut DVector<Complex<f64>>) 
 ///   `β_r = (V⁻¹ [0; M⁻¹ b(ω)])_r`, `d_r = iω − λ_r`.
 ///
 /// Where the modal terms cancel (far above the modes, at a coordinate the input reaches
-/// through others) a frequency is solved directly instead: for real modes by LDLᵀ in the
+/// through others), real modes with a diagonal M first replace the cancelling leading terms by
+/// exact moments `w(s)ᵀ (M⁻¹(K + sC))^j M⁻¹ b(s)` of the matrices, as long as the error bound
+/// of that expansion stays within the cancellation limit. Otherwise a frequency is solved
+/// directly instead: for real modes by LDLᵀ in the
 /// model's sparsity without pivoting (a chain or tree of masses factors without fill; above
 /// the highest mode the real part of the dynamic stiffness is definite and this is stable,
 /// below it the solution is kept only when its backward error is ≤ 1e-13), else, and for
@@ -344,36 +348,40 @@ impl ModalBasis {
         let phi = &self.shapes;
         let (n, modes) = phi.shape();
         let [p0, p1, p2] = &self.participation;
-        // The response's row in modal coordinates, as rows multiplying 1, iω and −ω².
-        let row = |weights: &dyn Fn(usize) -> f64| -> Vec<Complex<f64>> {
-            (0..modes)
-                .map(|r| (0..n).map(|j| phi[(j, r)] * weights(j)).sum())
-                .collect()
-        };
-        let zero = vec![c(0.0, 0.0); modes];
+        // The response's weights of the coordinates, multiplying 1, s = iω and s² = −ω², and
+        // its direct part.
         let k = input;
-        let (r0, r1, r2, direct) = match response {
-            Response::Transmissibility(j) => {
-                (row(&|i| f64::from(i == *j)), zero.clone(), zero, [0.0; 3])
-            }
+        let none = vec![0.0; n];
+        let (weights, direct) = match response {
+            Response::Transmissibility(j) => (
+                [
+                    (0..n).map(|i| f64::from(i == *j)).collect(),
+                    none.clone(),
+                    none,
+                ],
+                [0.0; 3],
+            ),
             Response::Combination {
                 coefficients,
                 direct,
             } => (
-                row(&|i| coefficients[i]),
-                zero.clone(),
-                zero,
+                [coefficients.clone(), none.clone(), none],
                 [*direct, 0.0, 0.0],
             ),
             Response::ApparentMass | Response::Impedance => (
-                row(&|j| lin.f_q[(k, j)]),
-                row(&|j| lin.f_qd[(k, j)]),
-                row(&|j| lin.f_qdd[(k, j)]),
+                [&lin.f_q, &lin.f_qd, &lin.f_qdd].map(|f| (0..n).map(|j| f[(k, j)]).collect()),
                 [lin.f_u[(k, k)], lin.f_ud[(k, k)], lin.f_udd[(k, k)]],
             ),
         };
+        // The same rows in modal coordinates.
+        let row = |weights: &[f64]| -> Vec<Complex<f64>> {
+            (0..modes)
+                .map(|r| (0..n).map(|j| phi[(j, r)] * weights[j]).sum())
+                .collect()
+        };
+        let [r0, r1, r2] = [row(&weights[0]), row(&weights[1]), row(&weights[2])];
         // Each term's numerator ρ_r β_r as a polynomial in s = iω (β and ρ are quadratics in
-        // s: −ω² = s²), its coefficients once for the sweep, and the highest degree in use.
+        // s: −ω² = s²), its coefficients once for the sweep.
         let numerators: Vec<[Complex<f64>; 5]> = (0..modes)
             .map(|r| {
                 let (rho, beta) = ([r0[r], r1[r], r2[r]], [p0[r], p1[r], p2[r]]);
@@ -386,10 +394,7 @@ impl ModalBasis {
                 coefficients
             })
             .collect();
-        let degree = (0..5)
-            .rev()
-            .find(|&d| numerators.iter().any(|n| n[d] != c(0.0, 0.0)))
-            .unwrap_or(0);
+
         let mut values = Vec::with_capacity(freq_hz.len());
         // For real modes, the highest undamped ω², above which the dynamic stiffness' real
         // part is negative definite, and the sparse factorisation's plan. (For complex modes the
@@ -406,6 +411,12 @@ impl ModalBasis {
             Poles::Complex(_) => None,
         };
         let mut ldl: Option<SparseLdl> = None;
+        // Above the modes, the expansion by moments (made at the first frequency it serves).
+        let mut expansion: Option<Option<HighFrequency>> = None;
+        let mut weights = Some(weights);
+        // This frequency's terms N_r/d_r and, for real modes, e_r = d_r + ω².
+        let (mut terms, mut e) = (vec![c(0.0, 0.0); modes], vec![c(0.0, 0.0); modes]);
+        let mut denominators = vec![c(0.0, 0.0); modes];
         let (mut x, mut b, mut work) = (vec![c(0.0, 0.0); n], vec![c(0.0, 0.0); n], Vec::new());
         // Other frequencies where the modal terms cancel, solved directly afterwards.
         let mut cancelled = Vec::new();
@@ -419,22 +430,56 @@ impl ModalBasis {
             let mut size = value.l1_norm();
             // z · iω without a full complex product.
             let times_iw = |z: Complex<f64>| c(-z.im * w, z.re * w);
-            for (r, coefficients) in numerators.iter().enumerate() {
-                let denominator = match &self.poles {
-                    Poles::Real(p) => c(p[r].0 + w2, w * p[r].1),
-                    Poles::Complex(l) => iw - l[r],
-                };
-                let size_squared = denominator.norm_sqr();
-                if size_squared == 0.0 {
-                    return Err(FrfError::Singular { freq_hz: f });
+            // The denominators d_r first (for real modes from e_r = ω_r² + iω c_r, which the
+            // expansion above the modes needs: d_r + ω² would lose ω_r²'s digits to ω²).
+            match &self.poles {
+                Poles::Real(p) => {
+                    for ((d, e), &(w2r, cr)) in denominators.iter_mut().zip(e.iter_mut()).zip(p) {
+                        *e = c(w2r, w * cr);
+                        *d = c(w2r + w2, w * cr);
+                    }
                 }
-                let numerator = coefficients[..degree]
-                    .iter()
-                    .rev()
-                    .fold(coefficients[degree], |acc, &k| times_iw(acc) + k);
-                let term = numerator * denominator.conj() * (1.0 / size_squared);
+                Poles::Complex(l) => {
+                    for (d, l) in denominators.iter_mut().zip(l) {
+                        *d = iw - l;
+                    }
+                }
+            }
+            let mut singular = false;
+            for ((coefficients, denominator), term) in
+                numerators.iter().zip(&denominators).zip(terms.iter_mut())
+            {
+                let size_squared = denominator.norm_sqr();
+                singular |= size_squared == 0.0;
+                // Σ a_p (iω)^p by even and odd powers: (iω)² = −ω², real, so no complex
+                // product but the one by iω.
+                let [a0, a1, a2, a3, a4] = *coefficients;
+                let numerator = a0 + (a2 + a4 * w2) * w2 + times_iw(a1 + a3 * w2);
+                *term = numerator * denominator.conj() * (1.0 / size_squared);
                 size += term.l1_norm();
-                value += term;
+                value += *term;
+            }
+            if singular {
+                return Err(FrfError::Singular { freq_hz: f });
+            }
+            if size > self.limit * value.l1_norm()
+                && let Some(top) = top
+                && w * w > top
+                && let Some(expansion) = expansion
+                    .get_or_insert_with(|| {
+                        HighFrequency::new(lin, input, weights.take().unwrap_or_default())
+                    })
+                    .as_mut()
+                && let Some(sum) = expansion.sum(
+                    w,
+                    &mut terms,
+                    &e,
+                    c(direct[0] + w2 * direct[2], w * direct[1]),
+                    self.limit,
+                )
+            {
+                value = sum;
+                size = 0.0;
             }
             if size > self.limit * value.l1_norm() {
                 // LDLᵀ in the model's sparsity, without pivoting. Above the highest undamped
@@ -711,6 +756,59 @@ mod tests {
             let direct = solve_direct(lin, 0, &Response::Transmissibility(1), &f).unwrap();
             for (a, b) in modal.values.iter().zip(&direct.values) {
                 assert!((a - b).norm() <= 1e-12 * b.norm(), "{a} vs {b}");
+            }
+        }
+    }
+
+    /// Far above the modes, where the modal terms cancel, the expansion by exact moments
+    /// (`high_frequency`) gives the direct solve's response at every coordinate of a
+    /// base-excited chain of five masses with Rayleigh damping, and its apparent mass.
+    #[test]
+    fn far_above_the_modes_the_moments_keep_the_digits() {
+        let n = 5;
+        let masses = [2.0, 1.5, 1.0, 0.7, 0.4];
+        let springs = [3.0e4, 2.0e4, 1.2e4, 8.0e3, 5.0e3];
+        let (alpha, beta) = (2.0, 1e-4);
+        let mut k = DMatrix::zeros(n, n);
+        for (i, &s) in springs.iter().enumerate() {
+            k[(i, i)] += s;
+            if i > 0 {
+                k[(i - 1, i - 1)] += s;
+                k[(i - 1, i)] -= s;
+                k[(i, i - 1)] -= s;
+            }
+        }
+        let m = DMatrix::from_diagonal(&DVector::from_column_slice(&masses));
+        let c = &m * alpha + &k * beta;
+        let mut b_u = DMatrix::zeros(n, 1);
+        b_u[(0, 0)] = springs[0];
+        let b_ud = &b_u * beta;
+        let mut f_q = DMatrix::zeros(1, n);
+        f_q[(0, 0)] = -springs[0];
+        let f_qd = &f_q * beta;
+        let lin = LinearSystem {
+            m,
+            k,
+            c,
+            b_u,
+            b_ud,
+            f_q,
+            f_qd,
+            f_u: DMatrix::from_element(1, 1, springs[0]),
+            f_ud: DMatrix::from_element(1, 1, springs[0] * beta),
+            ..LinearSystem::zeros_generic(nalgebra::Dyn(n), nalgebra::Dyn(1))
+        };
+        let f = sweep(0.5, 1.0e5, 300, true).unwrap();
+        let mut responses: Vec<Response> = (0..n).map(Response::Transmissibility).collect();
+        responses.push(Response::ApparentMass);
+        for r in &responses {
+            let modal = frequency_response(&lin, 0, r, &f).unwrap();
+            let direct = solve_direct(&lin, 0, r, &f).unwrap();
+            for ((a, b), fi) in modal.values.iter().zip(&direct.values).zip(&f) {
+                assert!(
+                    (a - b).norm() <= 1e-12 * b.norm(),
+                    "{r:?} at {fi} Hz: {a} vs {b}"
+                );
             }
         }
     }

@@ -23,6 +23,7 @@ mod eigenbasis;
 mod equilibrium;
 mod exposure;
 mod frf;
+mod high_frequency;
 mod ligament;
 mod modes;
 mod population;

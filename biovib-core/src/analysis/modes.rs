@@ -285,6 +285,18 @@ where
     worst / v.iter().fold(f64::MIN_POSITIVE, |b, x| b.max(x.abs()))
 }
 
+/// Whether the `n × n` matrix stored column-major in `entries` has every off-diagonal entry
+/// zero.
+pub(super) fn is_diagonal(entries: &[f64], n: usize) -> bool {
+    (0..n).all(|j| {
+        let column = &entries[j * n..(j + 1) * n];
+        column[..j]
+            .iter()
+            .chain(&column[j + 1..])
+            .all(|&v| v == 0.0)
+    })
+}
+
 /// The change of coordinates `v = Wᵀ φ` with `M = W Wᵀ` that turns `K φ = ω² M φ` into the
 /// standard problem `W⁻¹ K W⁻ᵀ v = ω² v`.
 enum Whitening<D: Dim>
@@ -303,15 +315,7 @@ where
 {
     fn of(m: &OMatrix<f64, D, D>) -> Result<Self, ModalError> {
         let n = m.nrows();
-        let entries = m.as_slice();
-        let diagonal = (0..n).all(|j| {
-            let column = &entries[j * n..(j + 1) * n];
-            column[..j]
-                .iter()
-                .chain(&column[j + 1..])
-                .all(|&v| v == 0.0)
-        });
-        if diagonal {
+        if is_diagonal(m.as_slice(), n) {
             let d = m.map_diagonal(|v| v);
             if d.iter().any(|&v| v <= 0.0 || !v.is_finite()) {
                 return Err(ModalError::MassNotPositiveDefinite);
