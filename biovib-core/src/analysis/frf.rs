@@ -28,7 +28,7 @@ pub enum Response {
     /// `X_j / U` of coordinate `j` (dimensionless for like units).
     Transmissibility(usize),
     /// `Y / U` of a linear combination `Y = c·X + d U` (an output linearised about the state:
-    /// `c` its row of ∂y/∂q, `d` its ∂y/∂u for the driven input; see [`output_response`]).
+    /// `c` its row of ∂y/∂q, `d` its ∂y/∂u for the driven input; see [`output_response`](super::output_response)).
     Combination {
         /// Coefficients of the coordinates.
         coefficients: Vec<f64>,

@@ -8,7 +8,7 @@
 //!   (on the KKT system with constraints).
 //! - [`modal_analysis`]: undamped modes of (M, K) and complex modes of (M, C, K) about it.
 //! - [`frequency_response`]: transmissibility, apparent mass and impedance of a
-//!   [`LinearSystem`](crate::model::LinearSystem).
+//!   [`LinearSystem`].
 //! - [`equilibrium_path`]: equilibria, constraint forces, outputs and modes along a parameter.
 //! - [`LigamentLaw`]: the ligament force–elongation law (published and the seed's printed form).
 //! - [`population`]: natural frequencies of many subjects with parameters drawn from

@@ -155,7 +155,7 @@ impl Lowered {
         self.n * (self.n + 1) / 2
     }
 
-    /// Position of M[i][j] (either triangle) in the upper-triangle outputs.
+    /// Position of `M[i][j]` (either triangle) in the upper-triangle outputs.
     pub fn upper_index(&self, i: usize, j: usize) -> usize {
         let (a, b) = if i <= j { (i, j) } else { (j, i) };
         // Rows 0..a hold n, n−1, …, n−a+1 entries.

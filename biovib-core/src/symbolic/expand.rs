@@ -20,7 +20,7 @@ pub const EXPANSION_FLOOR: usize = 20_000;
 
 impl Arena {
     /// The expanded form of `e` (memoised). Expansion that would grow the arena by more than
-    /// [`EXPANSION_GROWTH`] times the expression's size (deeply nested products of sums, whose
+    /// `EXPANSION_GROWTH` times the expression's size (deeply nested products of sums, whose
     /// expansion is exponential) is abandoned, and `e` is its own expanded form.
     pub fn expand(&mut self, e: Id) -> Id {
         if let Some(&x) = self.expanded.get(&e) {

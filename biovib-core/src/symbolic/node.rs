@@ -1,7 +1,7 @@
 //! The nodes of the expression DAG: handles, symbols and their meanings, the functions and
 //! comparisons of the model language, and [`Node`] itself. [`super::Arena`] interns them.
 
-/// Handle of an expression node in an [`Arena`].
+/// Handle of an expression node in an [`Arena`](super::Arena).
 #[derive(Copy, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
 pub struct Id(pub(crate) u32);
 
@@ -12,7 +12,7 @@ impl Id {
     }
 }
 
-/// Handle of a symbol (a named variable) in an [`Arena`].
+/// Handle of a symbol (a named variable) in an [`Arena`](super::Arena).
 #[derive(Copy, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
 pub struct Sym(pub(crate) u32);
 

@@ -12,6 +12,9 @@
 //! - a polynomial input `sᵏ` contributes `∫₀ʰ e^{λ(h−s)} sᵏ ds = k! h^{k+1} φ_{k+1}(λh)` with the
 //!   φ-functions of exponential integrators.
 //!
+//! A real A has its complex eigenvalues in conjugate pairs; each pair is stepped as one
+//! coordinate (see [`Stepped`]), which halves the work per step and per output.
+//!
 //! Sines are harmonic, so a sine-driven run is exact to rounding at any step. Sampled inputs
 //! (a natural cubic spline) are cubic between their samples: steps end at the samples and the
 //! quintic Hermite interpolant of u, u̇, ü at a step's ends reproduces the cubic exactly. Sweeps
