@@ -286,17 +286,24 @@ mod tests {
         let tol = 1e-14 * n as f64;
         assert!(residual <= tol, "residual {residual:e} at n = {n}");
         assert!(orthogonality <= tol, "orthogonality {orthogonality:e}");
-        let mut ours = values.clone();
-        ours.sort_by(f64::total_cmp);
-        let mut theirs: Vec<f64> = SymmetricEigen::new(a.clone())
-            .eigenvalues
-            .iter()
-            .copied()
-            .collect();
-        theirs.sort_by(f64::total_cmp);
-        for (x, y) in ours.iter().zip(&theirs) {
-            assert!((x - y).abs() <= tol * norm, "{x} vs {y}");
-        }
+        let sorted = |mut v: Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v
+        };
+        let same = |x: &[f64], y: &[f64], what: &str| {
+            for (x, y) in x.iter().zip(y) {
+                assert!((x - y).abs() <= tol * norm, "{x} vs {y} ({what})");
+            }
+        };
+        let ours = sorted(values);
+        let theirs = sorted(
+            SymmetricEigen::new(a.clone())
+                .eigenvalues
+                .iter()
+                .copied()
+                .collect(),
+        );
+        same(&ours, &theirs, "nalgebra's");
         // The eigenvalues alone are the same numbers.
         let mut alone = a.clone();
         let mut only = vec![0.0; n];
@@ -306,10 +313,7 @@ mod tests {
             &mut off,
             false
         ));
-        only.sort_by(f64::total_cmp);
-        for (x, y) in only.iter().zip(&ours) {
-            assert!((x - y).abs() <= tol * norm, "{x} vs {y} without vectors");
-        }
+        same(&sorted(only), &ours, "without vectors");
     }
 
     #[test]

@@ -337,28 +337,13 @@ fn run(
     let mut y = vec![0.0; n2];
     // y = Re(Σ v ζ) = Re V · Re ζ − Im V · Im ζ over the stepped modes' columns, V split once
     // into its parts (column-major, so that the inner loop runs down contiguous columns).
-    let v_re: Vec<f64> = modes
-        .iter()
-        .flat_map(|m| {
-            modal
-                .v
-                .column(m.column)
-                .iter()
-                .map(|c| c.re)
-                .collect::<Vec<_>>()
-        })
-        .collect();
-    let v_im: Vec<f64> = modes
-        .iter()
-        .flat_map(|m| {
-            modal
-                .v
-                .column(m.column)
-                .iter()
-                .map(|c| c.im)
-                .collect::<Vec<_>>()
-        })
-        .collect();
+    let part = |of: fn(&C64) -> f64| -> Vec<f64> {
+        modes
+            .iter()
+            .flat_map(|m| modal.v.column(m.column).iter().map(of).collect::<Vec<_>>())
+            .collect()
+    };
+    let (v_re, v_im) = (part(|c| c.re), part(|c| c.im));
     let emit = |z: &[C64], y: &mut [f64]| {
         y.fill(0.0);
         for ((zj, re), im) in z
