@@ -52,15 +52,7 @@ where
     let lin = model.linearize(s, &qdd);
 
     // Oracle.
-    let z = Point::<f64, N, NU> {
-        q: s.q.into(),
-        v: s.qd.into(),
-        a: qdd.into(),
-        u: s.u.into(),
-        du: s.ud.into(),
-        ddu: s.udd.into(),
-        t: s.t,
-    };
+    let z = Point::of(s, &qdd);
     let o = oracle::equations(model, &z);
     // The magnitude of the terms each of f and F_u sums, from the derivation redone at run
     // time from the embedded energies: both ways round at this scale (an input force is often

@@ -330,15 +330,7 @@ where
     let qdd = model.accelerations(s)?;
     let fu = model.input_forces(s, &qdd);
     let lin = model.linearize(s, &qdd);
-    let z = Point::<f64, N, NU> {
-        q: s.q.into(),
-        v: s.qd.into(),
-        a: qdd.into(),
-        u: s.u.into(),
-        du: s.ud.into(),
-        ddu: s.udd.into(),
-        t: s.t,
-    };
+    let z = Point::of(s, &qdd);
     let o = oracle::equations(model, &z);
     let mut worst = OracleCheck {
         quantity: "M",

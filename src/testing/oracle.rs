@@ -34,6 +34,21 @@ pub struct Point<D, const N: usize, const NU: usize> {
     pub t: D,
 }
 
+impl<const N: usize, const NU: usize> Point<f64, N, NU> {
+    /// The point of state `s` with accelerations `qdd` (rad/s² or m/s² per coordinate).
+    pub fn of(s: &crate::State<N, NU>, qdd: &nalgebra::SVector<f64, N>) -> Self {
+        Point {
+            q: s.q.into(),
+            v: s.qd.into(),
+            a: (*qdd).into(),
+            u: s.u.into(),
+            du: s.ud.into(),
+            ddu: s.udd.into(),
+            t: s.t,
+        }
+    }
+}
+
 /// A variable of z.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum Var {
