@@ -8,6 +8,9 @@
 use std::path::Path;
 use std::process::Command;
 
+#[path = "common/cli.rs"]
+mod cli;
+
 fn chromium() -> Option<&'static str> {
     ["chromium", "chromium-browser"].into_iter().find(|c| {
         Command::new(c)
@@ -50,15 +53,7 @@ fn the_report_renders_in_chromium() {
     let base = std::env::temp_dir().join(format!("biovib-browser-{}", std::process::id()));
     std::fs::create_dir_all(&base).unwrap();
     let out = base.join("report");
-    let run = Command::new(env!("CARGO_BIN_EXE_biovib"))
-        .args(["report", "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    cli::biovib_ok(&["report", "--out", out.to_str().unwrap()]);
     // A copy of the page with a check that reports every image's rendered size into the DOM.
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     let probe = "<script>window.addEventListener('load', () => { const imgs = [...document.images]; \

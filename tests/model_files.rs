@@ -3,16 +3,15 @@
 //! file gets the macro's errors with file, line, column and a caret.
 
 use std::path::Path;
-use std::process::Command;
 
 use biovib_core::analysis::{DynModel, DynState};
 use biovib_core::interpreted::ModelFile;
 use biovib_core::{ConstraintForceJacobians, ConstraintValues, OutputValues};
 use nalgebra::{DMatrix, DVector};
 
-fn biovib() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_biovib"))
-}
+#[path = "common/cli.rs"]
+mod cli;
+use cli::{biovib, biovib_ok};
 
 /// Largest difference relative to the largest magnitude (at least `floor`).
 fn relative(a: &[f64], b: &[f64], floor: f64) -> f64 {
@@ -173,15 +172,7 @@ fn every_seed_model_file_equals_its_compiled_model() {
 fn commands_take_a_model_file() {
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/models/src/body_4dof_iso.rs");
     let run = |model: &str| {
-        let out = biovib()
-            .args(["modes", model, "--format", "json"])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let out = biovib_ok(&["modes", model, "--format", "json"]);
         serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
     };
     let (a, b) = (run(file), run("body-4dof-iso"));
@@ -189,11 +180,7 @@ fn commands_take_a_model_file() {
     let fb: Vec<f64> = serde_json::from_value(b["freq_hz"].clone()).unwrap();
     assert!(relative(&fa, &fb, 0.0) < 1e-13, "{fa:?} vs {fb:?}");
     assert_eq!(a["id"], file);
-    let list = biovib()
-        .args(["equations", file, "--format", "json"])
-        .output()
-        .unwrap();
-    assert!(list.status.success());
+    biovib_ok(&["equations", file, "--format", "json"]);
 }
 
 /// A malformed model file: every error, each as FILE:LINE:COL with its line and a caret;
@@ -256,12 +243,7 @@ fn model_file_errors_point_at_the_tokens() {
 #[test]
 fn linearize_writes_the_matrices_and_the_state_space() {
     let json = |args: &[&str]| {
-        let out = biovib().args(args).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let out = biovib_ok(args);
         serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
     };
     let matrix = |v: &serde_json::Value| -> DMatrix<f64> {
@@ -342,21 +324,13 @@ fn report_takes_a_model_file_and_writes_only_inside_its_directory() {
     )
     .unwrap();
     let out = dir.path().join("report");
-    let run = biovib()
-        .args([
-            "report",
-            "--models",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    biovib_ok(&[
+        "report",
+        "--models",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let beside: Vec<_> = std::fs::read_dir(&models).unwrap().collect();
     assert_eq!(beside.len(), 1, "only the model file beside it");
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();

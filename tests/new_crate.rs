@@ -3,6 +3,9 @@
 use std::path::Path;
 use std::process::Command;
 
+#[path = "common/cli.rs"]
+mod cli;
+
 /// Runs cargo in `dir` with this build's target directory (the dependencies are already built
 /// there: the directory two levels above the `biovib` binary) and without the network.
 fn cargo(dir: &Path, args: &[&str]) -> std::process::Output {
@@ -24,15 +27,7 @@ fn cargo(dir: &Path, args: &[&str]) -> std::process::Output {
 fn the_new_crate_builds_and_its_tests_pass() {
     let dir = tempfile::tempdir().unwrap();
     let krate = dir.path().join("my_model");
-    let out = Command::new(env!("CARGO_BIN_EXE_biovib"))
-        .args(["new", "my_model", "--dir", krate.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    cli::biovib_ok(&["new", "my_model", "--dir", krate.to_str().unwrap()]);
     // The same dependency versions as this workspace (its lock file), so that nothing is
     // fetched and the built dependencies are reused.
     std::fs::copy(
@@ -72,7 +67,7 @@ fn the_new_crate_builds_and_its_tests_pass() {
     let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     assert_eq!(v["freq_hz"].as_array().unwrap().len(), 2);
     // An existing, non-empty directory is never written into.
-    let again = Command::new(env!("CARGO_BIN_EXE_biovib"))
+    let again = cli::biovib()
         .args(["new", "my_model", "--dir", krate.to_str().unwrap()])
         .output()
         .unwrap();
