@@ -172,6 +172,11 @@ impl HighFrequency {
                 .fold(Complex::new(0.0, 0.0), |acc, &a| acc * s + a);
             let bound_at = bound.iter().rev().fold(0.0, |acc, &a| acc * w + a);
             scale /= w2;
+            if scale < f64::MIN_POSITIVE {
+                // ω^{−2k} underflows: the remainder and every error bound would vanish with it
+                // and a truncated sum pass the test.
+                return None;
+            }
             moments -= value * scale;
             // A product of k matrices and two weights rounds (k + 2)·(n + 3) times at most.
             moments_error += (((k + 2) * (self.n + 3)) as f64) * f64::EPSILON * bound_at * scale;
