@@ -337,6 +337,74 @@ impl ModalBasis {
         })
     }
 
+    /// Each mode's numerator `ρ_r β_r` as a polynomial in s = iω, coefficients of s⁰ … s⁴ (β
+    /// and ρ are quadratics in s: −ω² = s²), for the response rows `weights` (see
+    /// [`response_rows`]).
+    fn numerators(&self, weights: &[Vec<f64>; 3]) -> Vec<[Complex<f64>; 5]> {
+        let phi = &self.shapes;
+        let (n, modes) = phi.shape();
+        // The rows in modal coordinates.
+        let row = |weights: &[f64]| -> Vec<Complex<f64>> {
+            (0..modes)
+                .map(|r| (0..n).map(|j| phi[(j, r)] * weights[j]).sum())
+                .collect()
+        };
+        let [r0, r1, r2] = [row(&weights[0]), row(&weights[1]), row(&weights[2])];
+        let [p0, p1, p2] = &self.participation;
+        (0..modes)
+            .map(|r| {
+                let (rho, beta) = ([r0[r], r1[r], r2[r]], [p0[r], p1[r], p2[r]]);
+                let mut coefficients = [Complex::new(0.0, 0.0); 5];
+                for (a, rho) in rho.iter().enumerate() {
+                    for (b, beta) in beta.iter().enumerate() {
+                        coefficients[a + b] += rho * beta;
+                    }
+                }
+                coefficients
+            })
+            .collect()
+    }
+
+    /// The modal sum `direct + Σ_r N_r/d_r` at `w` (rad/s) and the terms' summed sizes
+    /// (|re| + |im|, within √2 of the modulus), each term written to `terms`; for real modes
+    /// also `e_r = ω_r² + iω c_r` to `e`. `None` when a denominator is zero.
+    fn terms_at(
+        &self,
+        numerators: &[[Complex<f64>; 5]],
+        direct: Complex<f64>,
+        w: f64,
+        terms: &mut [Complex<f64>],
+        e: &mut [Complex<f64>],
+    ) -> Option<(Complex<f64>, f64)> {
+        let c = |re: f64, im: f64| Complex::new(re, im);
+        let w2 = -w * w;
+        // z · iω without a full complex product.
+        let times_iw = |z: Complex<f64>| c(-z.im * w, z.re * w);
+        let (mut value, mut size) = (direct, direct.l1_norm());
+        let mut singular = false;
+        for (r, (coefficients, term)) in numerators.iter().zip(terms.iter_mut()).enumerate() {
+            let denominator = match &self.poles {
+                Poles::Real(p) => {
+                    // e_r from the pole itself: d_r + ω² would lose ω_r²'s digits to ω².
+                    let (w2r, cr) = p[r];
+                    e[r] = c(w2r, w * cr);
+                    c(w2r + w2, w * cr)
+                }
+                Poles::Complex(l) => c(0.0, w) - l[r],
+            };
+            let size_squared = denominator.norm_sqr();
+            singular |= size_squared == 0.0;
+            // Σ a_p (iω)^p by even and odd powers: (iω)² = −ω², real, so no complex product
+            // but the one by iω.
+            let [a0, a1, a2, a3, a4] = *coefficients;
+            let numerator = a0 + (a2 + a4 * w2) * w2 + times_iw(a1 + a3 * w2);
+            *term = numerator * denominator.conj() * (1.0 / size_squared);
+            size += term.l1_norm();
+            value += *term;
+        }
+        (!singular).then_some((value, size))
+    }
+
     fn response(
         &self,
         lin: &LinearSystem,
@@ -345,56 +413,9 @@ impl ModalBasis {
         freq_hz: &[f64],
     ) -> Result<FrequencyResponse, FrfError> {
         let c = |re: f64, im: f64| Complex::new(re, im);
-        let phi = &self.shapes;
-        let (n, modes) = phi.shape();
-        let [p0, p1, p2] = &self.participation;
-        // The response's weights of the coordinates, multiplying 1, s = iω and s² = −ω², and
-        // its direct part.
-        let k = input;
-        let none = vec![0.0; n];
-        let (weights, direct) = match response {
-            Response::Transmissibility(j) => (
-                [
-                    (0..n).map(|i| f64::from(i == *j)).collect(),
-                    none.clone(),
-                    none,
-                ],
-                [0.0; 3],
-            ),
-            Response::Combination {
-                coefficients,
-                direct,
-            } => (
-                [coefficients.clone(), none.clone(), none],
-                [*direct, 0.0, 0.0],
-            ),
-            Response::ApparentMass | Response::Impedance => (
-                [&lin.f_q, &lin.f_qd, &lin.f_qdd].map(|f| (0..n).map(|j| f[(k, j)]).collect()),
-                [lin.f_u[(k, k)], lin.f_ud[(k, k)], lin.f_udd[(k, k)]],
-            ),
-        };
-        // The same rows in modal coordinates.
-        let row = |weights: &[f64]| -> Vec<Complex<f64>> {
-            (0..modes)
-                .map(|r| (0..n).map(|j| phi[(j, r)] * weights[j]).sum())
-                .collect()
-        };
-        let [r0, r1, r2] = [row(&weights[0]), row(&weights[1]), row(&weights[2])];
-        // Each term's numerator ρ_r β_r as a polynomial in s = iω (β and ρ are quadratics in
-        // s: −ω² = s²), its coefficients once for the sweep.
-        let numerators: Vec<[Complex<f64>; 5]> = (0..modes)
-            .map(|r| {
-                let (rho, beta) = ([r0[r], r1[r], r2[r]], [p0[r], p1[r], p2[r]]);
-                let mut coefficients = [c(0.0, 0.0); 5];
-                for (a, rho) in rho.iter().enumerate() {
-                    for (b, beta) in beta.iter().enumerate() {
-                        coefficients[a + b] += rho * beta;
-                    }
-                }
-                coefficients
-            })
-            .collect();
-
+        let (n, modes) = self.shapes.shape();
+        let (weights, direct) = response_rows(lin, input, response);
+        let numerators = self.numerators(&weights);
         let mut values = Vec::with_capacity(freq_hz.len());
         // For real modes, the highest undamped ω², above which the dynamic stiffness' real
         // part is negative definite, and the sparse factorisation's plan. (For complex modes the
@@ -413,70 +434,26 @@ impl ModalBasis {
         let mut ldl: Option<SparseLdl> = None;
         // Above the modes, the expansion by moments (made at the first frequency it serves).
         let mut expansion: Option<Option<HighFrequency>> = None;
-        let mut weights = Some(weights);
-        // This frequency's terms N_r/d_r and, for real modes, e_r = d_r + ω².
+        // This frequency's terms N_r/d_r and, for real modes, e_r = ω_r² + iω c_r.
         let (mut terms, mut e) = (vec![c(0.0, 0.0); modes], vec![c(0.0, 0.0); modes]);
-        let mut denominators = vec![c(0.0, 0.0); modes];
         let (mut x, mut b, mut work) = (vec![c(0.0, 0.0); n], vec![c(0.0, 0.0); n], Vec::new());
         // Other frequencies where the modal terms cancel, solved directly afterwards.
         let mut cancelled = Vec::new();
         for &f in freq_hz {
             let w = TAU * f;
-            let (iw, w2) = (c(0.0, w), -w * w);
-            let mut value = c(direct[0] + w2 * direct[2], w * direct[1]);
-            // The sum of the terms' sizes: where the terms cancel the sum keeps fewer digits
-            // than the terms, and this frequency is solved directly instead. Sizes by
-            // |re| + |im|, within √2 of the modulus (the limit has room for it).
-            let mut size = value.l1_norm();
-            // z · iω without a full complex product.
-            let times_iw = |z: Complex<f64>| c(-z.im * w, z.re * w);
-            // The denominators d_r first (for real modes from e_r = ω_r² + iω c_r, which the
-            // expansion above the modes needs: d_r + ω² would lose ω_r²'s digits to ω²).
-            match &self.poles {
-                Poles::Real(p) => {
-                    for ((d, e), &(w2r, cr)) in denominators.iter_mut().zip(e.iter_mut()).zip(p) {
-                        *e = c(w2r, w * cr);
-                        *d = c(w2r + w2, w * cr);
-                    }
-                }
-                Poles::Complex(l) => {
-                    for (d, l) in denominators.iter_mut().zip(l) {
-                        *d = iw - l;
-                    }
-                }
-            }
-            let mut singular = false;
-            for ((coefficients, denominator), term) in
-                numerators.iter().zip(&denominators).zip(terms.iter_mut())
-            {
-                let size_squared = denominator.norm_sqr();
-                singular |= size_squared == 0.0;
-                // Σ a_p (iω)^p by even and odd powers: (iω)² = −ω², real, so no complex
-                // product but the one by iω.
-                let [a0, a1, a2, a3, a4] = *coefficients;
-                let numerator = a0 + (a2 + a4 * w2) * w2 + times_iw(a1 + a3 * w2);
-                *term = numerator * denominator.conj() * (1.0 / size_squared);
-                size += term.l1_norm();
-                value += *term;
-            }
-            if singular {
-                return Err(FrfError::Singular { freq_hz: f });
-            }
+            let direct = c(direct[0] - w * w * direct[2], w * direct[1]);
+            // Where the terms cancel, the sum keeps fewer digits than the terms, and this
+            // frequency is computed otherwise below.
+            let (mut value, mut size) = self
+                .terms_at(&numerators, direct, w, &mut terms, &mut e)
+                .ok_or(FrfError::Singular { freq_hz: f })?;
             if size > self.limit * value.l1_norm()
                 && let Some(top) = top
                 && w * w > top
                 && let Some(expansion) = expansion
-                    .get_or_insert_with(|| {
-                        HighFrequency::new(lin, input, weights.take().unwrap_or_default())
-                    })
+                    .get_or_insert_with(|| HighFrequency::new(lin, input, &weights))
                     .as_mut()
-                && let Some(sum) = expansion.sum(
-                    w,
-                    &mut terms,
-                    &e,
-                    c(direct[0] + w2 * direct[2], w * direct[1]),
-                    self.limit,
-                )
+                && let Some(sum) = expansion.sum(w, &mut terms, &e, direct, self.limit)
             {
                 value = sum;
                 size = 0.0;
@@ -505,11 +482,7 @@ impl ModalBasis {
                 values.push(value);
                 continue;
             }
-            values.push(match response {
-                Response::ApparentMass => value / c(-w * w, 0.0),
-                Response::Impedance => value / c(0.0, w),
-                _ => value,
-            });
+            values.push(per_motion(response, w, value));
         }
         if !cancelled.is_empty() {
             let at: Vec<f64> = cancelled.iter().map(|&i| freq_hz[i]).collect();
@@ -638,6 +611,39 @@ fn solve_direct(
     })
 }
 
+/// The response's weights of the coordinates, multiplying 1, s = iω and s² = −ω², and its
+/// direct part (the input's own terms), multiplying the same.
+fn response_rows(
+    lin: &LinearSystem,
+    input: usize,
+    response: &Response,
+) -> ([Vec<f64>; 3], [f64; 3]) {
+    let n = lin.m.nrows();
+    let k = input;
+    let none = vec![0.0; n];
+    match response {
+        Response::Transmissibility(j) => (
+            [
+                (0..n).map(|i| f64::from(i == *j)).collect(),
+                none.clone(),
+                none,
+            ],
+            [0.0; 3],
+        ),
+        Response::Combination {
+            coefficients,
+            direct,
+        } => (
+            [coefficients.clone(), none.clone(), none],
+            [*direct, 0.0, 0.0],
+        ),
+        Response::ApparentMass | Response::Impedance => (
+            [&lin.f_q, &lin.f_qd, &lin.f_qdd].map(|f| (0..n).map(|j| f[(k, j)]).collect()),
+            [lin.f_u[(k, k)], lin.f_ud[(k, k)], lin.f_udd[(k, k)]],
+        ),
+    }
+}
+
 /// Row `i` of the force the input drives, `b_u − ω² b_ü + iω b_u̇` of input `input`, at angular
 /// frequency `w` (rad/s).
 fn input_force(lin: &LinearSystem, input: usize, i: usize, w: f64) -> Complex<f64> {
@@ -686,11 +692,18 @@ fn response_value(
             for r in 0..lin.constraint_count() {
                 force -= x[n + r] * lin.phi_u[(r, k)];
             }
-            match response {
-                Response::ApparentMass => force / c(-w * w, 0.0),
-                _ => force / c(0.0, w),
-            }
+            per_motion(response, w, force)
         }
+    }
+}
+
+/// The apparent mass `F/ü = F/(−ω² U)` or the impedance `F/u̇ = F/(iω U)` of the force `value`
+/// per unit input at `w` (rad/s); any other response's value as it is.
+fn per_motion(response: &Response, w: f64, value: Complex<f64>) -> Complex<f64> {
+    match response {
+        Response::ApparentMass => value / Complex::new(-w * w, 0.0),
+        Response::Impedance => value / Complex::new(0.0, w),
+        _ => value,
     }
 }
 
@@ -801,6 +814,16 @@ mod tests {
         let f = sweep(0.5, 1.0e5, 300, true).unwrap();
         let mut responses: Vec<Response> = (0..n).map(Response::Transmissibility).collect();
         responses.push(Response::ApparentMass);
+        let basis = ModalBasis::of(&lin, 0).unwrap();
+        let top = match &basis.poles {
+            Poles::Real(p) => p.iter().map(|&(w2, _)| w2).fold(0.0, f64::max),
+            Poles::Complex(_) => panic!("Rayleigh damping keeps the real modes"),
+        };
+        let (mut terms, mut e) = (
+            vec![Complex::new(0.0, 0.0); n],
+            vec![Complex::new(0.0, 0.0); n],
+        );
+        let mut served = 0;
         for r in &responses {
             let modal = frequency_response(&lin, 0, r, &f).unwrap();
             let direct = solve_direct(&lin, 0, r, &f).unwrap();
@@ -810,7 +833,35 @@ mod tests {
                     "{r:?} at {fi} Hz: {a} vs {b}"
                 );
             }
+            // The expansion itself, where the plain modal sum cancels above the modes: it
+            // serves every such frequency beyond twice the top mode, to the direct solve's digits.
+            let (weights, d) = response_rows(&lin, 0, r);
+            let numerators = basis.numerators(&weights);
+            let mut expansion = HighFrequency::new(&lin, 0, &weights).unwrap();
+            for (fi, want) in f.iter().zip(&direct.values) {
+                let w = TAU * fi;
+                let direct = Complex::new(d[0] - w * w * d[2], w * d[1]);
+                let (value, size) = basis
+                    .terms_at(&numerators, direct, w, &mut terms, &mut e)
+                    .unwrap();
+                if w * w <= 4.0 * top || size <= basis.limit * value.l1_norm() {
+                    continue;
+                }
+                let sum = expansion
+                    .sum(w, &mut terms, &e, direct, basis.limit)
+                    .unwrap_or_else(|| panic!("{r:?} at {fi} Hz: no expansion"));
+                let got = per_motion(r, w, sum);
+                assert!(
+                    (got - want).norm() <= 1e-12 * want.norm(),
+                    "{r:?} at {fi} Hz"
+                );
+                served += 1;
+            }
         }
+        assert!(
+            served >= 500,
+            "only {served} frequencies served by the expansion"
+        );
     }
 
     #[test]

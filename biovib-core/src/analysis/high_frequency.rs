@@ -56,7 +56,7 @@ impl HighFrequency {
     pub(super) fn new(
         lin: &LinearSystem,
         input: usize,
-        weights: [Vec<f64>; 3],
+        weights: &[Vec<f64>; 3],
     ) -> Option<HighFrequency> {
         let n = lin.m.nrows();
         let m = &lin.m;
@@ -78,7 +78,7 @@ impl HighFrequency {
         let mut expansion = HighFrequency {
             p,
             q,
-            weights,
+            weights: weights.clone(),
             v,
             v_bound,
             moments: Vec::new(),
