@@ -102,6 +102,14 @@ struct Stepped {
     partner: Option<usize>,
 }
 
+impl Stepped {
+    /// This mode's value of a modal quantity given per eigenvalue by `of`: its own, plus the
+    /// partner's conjugate.
+    fn fold(&self, of: impl Fn(usize) -> C64) -> C64 {
+        of(self.column) + self.partner.map_or(C64::new(0.0, 0.0), |k| of(k).conj())
+    }
+}
+
 /// The stepped modes: each complex eigenvalue with an exactly conjugate partner (eigenvalue
 /// and eigenvector, as a real eigen-solver returns them) folded into one; every other
 /// eigenvalue by itself (always correct, merely slower).
@@ -269,17 +277,8 @@ fn run(
     let z0 = &modal.v_inv * DVector::from_iterator(n2, y0.iter().map(|&x| C64::new(x, 0.0)));
     let ns = modes.len();
     let paired = modes.iter().any(|m| m.partner.is_some());
-    // A stepped mode's row of a modal quantity: its own, plus the partner's conjugate.
-    let fold =
-        |own: C64, partner: Option<C64>| own + partner.map_or(C64::new(0.0, 0.0), |p| p.conj());
-    let h_modal = DMatrix::from_fn(ns, 3 * nu, |i, c| {
-        let m = modes[i];
-        fold(h_full[(m.column, c)], m.partner.map(|k| h_full[(k, c)]))
-    });
-    let h0: Vec<C64> = modes
-        .iter()
-        .map(|m| fold(h0_full[m.column], m.partner.map(|k| h0_full[k])))
-        .collect();
+    let h_modal = DMatrix::from_fn(ns, 3 * nu, |i, c| modes[i].fold(|r| h_full[(r, c)]));
+    let h0: Vec<C64> = modes.iter().map(|m| m.fold(|r| h0_full[r])).collect();
     let lambda: Vec<C64> = modes.iter().map(|m| modal.lambda[m.column]).collect();
 
     // Harmonic inputs, and the inputs that are stepped as polynomials.
@@ -330,10 +329,7 @@ fn run(
         f64::INFINITY
     };
 
-    let mut z: Vec<C64> = modes
-        .iter()
-        .map(|m| fold(z0[m.column], m.partner.map(|k| z0[k])))
-        .collect();
+    let mut z: Vec<C64> = modes.iter().map(|m| m.fold(|r| z0[r])).collect();
     let mut y = vec![0.0; n2];
     // y = Re(Σ v ζ) = Re V · Re ζ − Im V · Im ζ over the stepped modes' columns, V split once
     // into its parts (column-major, so that the inner loop runs down contiguous columns).
