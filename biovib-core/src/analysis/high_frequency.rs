@@ -21,26 +21,26 @@
 //! M must be diagonal, so that `M⁻¹` is exact to one rounding per entry; the bound of the
 //! moments then follows from the products alone.
 
-use nalgebra::{Complex, DMatrix};
+use nalgebra::{Complex, DMatrix, DVector};
 
 use super::modes::is_diagonal;
 use crate::model::LinearSystem;
 
 /// The moments' polynomials, grown on demand.
 pub(super) struct HighFrequency {
-    /// `M⁻¹K` and `M⁻¹C`.
+    /// `M⁻¹K` and `M⁻¹C`, and the same in absolute values (for the bound).
     p: DMatrix<f64>,
     q: DMatrix<f64>,
+    p_abs: DMatrix<f64>,
+    q_abs: DMatrix<f64>,
     /// The response's weights in coordinates, multiplying 1, s and s².
-    weights: [Vec<f64>; 3],
-    /// The coefficients (s⁰ first, one vector of n each) of `v_j(s) = (M⁻¹(K + sC))^j M⁻¹ b(s)`
-    /// for the last j computed, and the same products in absolute values.
-    v: Vec<Vec<f64>>,
-    v_bound: Vec<Vec<f64>>,
+    weights: [DVector<f64>; 3],
+    /// The coefficients (s⁰ first) of `v_j(s) = (M⁻¹(K + sC))^j M⁻¹ b(s)` for the last j
+    /// computed, and the same products in absolute values.
+    v: Vec<DVector<f64>>,
+    v_bound: Vec<DVector<f64>>,
     /// Per moment j: the coefficients of `S_j(s)` and of its bound, s⁰ first.
     moments: Vec<(Vec<f64>, Vec<f64>)>,
-    /// Number of coordinates.
-    n: usize,
     /// Scratch of one size per mode.
     sizes: Vec<f64>,
 }
@@ -64,25 +64,24 @@ impl HighFrequency {
         if !is_diagonal(m.as_slice(), n) || !positive {
             return None;
         }
-        let inverse: Vec<f64> = (0..n).map(|i| 1.0 / m[(i, i)]).collect();
-        let p = DMatrix::from_fn(n, n, |i, j| inverse[i] * lin.k[(i, j)]);
-        let q = DMatrix::from_fn(n, n, |i, j| inverse[i] * lin.c[(i, j)]);
-        let v: Vec<Vec<f64>> = [&lin.b_u, &lin.b_ud, &lin.b_udd]
+        let inverse = DVector::from_fn(n, |i, _| 1.0 / m[(i, i)]);
+        let over_m = |x: &DMatrix<f64>| {
+            DMatrix::from_fn(x.nrows(), x.ncols(), |i, j| inverse[i] * x[(i, j)])
+        };
+        let (p, q) = (over_m(&lin.k), over_m(&lin.c));
+        let v: Vec<DVector<f64>> = [&lin.b_u, &lin.b_ud, &lin.b_udd]
             .iter()
-            .map(|b| (0..n).map(|i| inverse[i] * b[(i, input)]).collect())
-            .collect();
-        let v_bound = v
-            .iter()
-            .map(|c| c.iter().map(|x| x.abs()).collect())
+            .map(|b| over_m(b).column(input).into_owned())
             .collect();
         let mut expansion = HighFrequency {
+            p_abs: p.abs(),
+            q_abs: q.abs(),
             p,
             q,
-            weights: weights.clone(),
+            weights: weights.each_ref().map(|w| DVector::from_column_slice(w)),
+            v_bound: v.iter().map(|c| c.abs()).collect(),
             v,
-            v_bound,
             moments: Vec::new(),
-            n,
             sizes: Vec::new(),
         };
         expansion.push_moment();
@@ -95,10 +94,8 @@ impl HighFrequency {
         let (mut s, mut bound) = (vec![0.0; degree], vec![0.0; degree]);
         for (a, w) in self.weights.iter().enumerate() {
             for (p, (v, vb)) in self.v.iter().zip(&self.v_bound).enumerate() {
-                let dot: f64 = w.iter().zip(v).map(|(w, v)| w * v).sum();
-                let size: f64 = w.iter().zip(vb).map(|(w, v)| w.abs() * v).sum();
-                s[a + p] += dot;
-                bound[a + p] += size;
+                s[a + p] += w.dot(v);
+                bound[a + p] += w.abs().dot(vb);
             }
         }
         self.moments.push((s, bound));
@@ -106,33 +103,16 @@ impl HighFrequency {
 
     /// Advances `v_j` to `v_{j+1} = M⁻¹K v_j + s M⁻¹C v_j` and appends its moment.
     fn grow(&mut self) {
-        let n = self.n;
-        let times = |m: &DMatrix<f64>, x: &[f64], absolute: bool| -> Vec<f64> {
-            (0..n)
-                .map(|i| {
-                    (0..n)
-                        .map(|j| {
-                            let a = m[(i, j)];
-                            if absolute { a.abs() * x[j] } else { a * x[j] }
-                        })
-                        .sum()
-                })
-                .collect()
-        };
-        let grown = |v: &[Vec<f64>], absolute: bool| -> Vec<Vec<f64>> {
-            let mut next = vec![vec![0.0; n]; v.len() + 1];
-            for (p, c) in v.iter().enumerate() {
-                for (x, y) in next[p].iter_mut().zip(times(&self.p, c, absolute)) {
-                    *x += y;
-                }
-                for (x, y) in next[p + 1].iter_mut().zip(times(&self.q, c, absolute)) {
-                    *x += y;
-                }
+        let grown = |v: &[DVector<f64>], p: &DMatrix<f64>, q: &DMatrix<f64>| {
+            let mut next = vec![DVector::zeros(p.nrows()); v.len() + 1];
+            for (k, c) in v.iter().enumerate() {
+                next[k] += p * c;
+                next[k + 1] += q * c;
             }
             next
         };
-        self.v = grown(&self.v, false);
-        self.v_bound = grown(&self.v_bound, true);
+        self.v = grown(&self.v, &self.p, &self.q);
+        self.v_bound = grown(&self.v_bound, &self.p_abs, &self.q_abs);
         self.push_moment();
     }
 
@@ -160,7 +140,7 @@ impl HighFrequency {
         let mut scale = 1.0;
         let mut moments = Complex::new(0.0, 0.0);
         let mut moments_error = 0.0;
-        for k in 1..=most_moments(self.n) {
+        for k in 1..=most_moments(self.p.nrows()) {
             if self.moments.len() < k {
                 self.grow();
             }
@@ -179,7 +159,8 @@ impl HighFrequency {
             }
             moments -= value * scale;
             // A product of k matrices and two weights rounds (k + 2)·(n + 3) times at most.
-            moments_error += (((k + 2) * (self.n + 3)) as f64) * f64::EPSILON * bound_at * scale;
+            moments_error +=
+                (((k + 2) * (self.p.nrows() + 3)) as f64) * f64::EPSILON * bound_at * scale;
             // The remainder Σ N_r e_r^k / d_r. Each e_r^k carries k errors of the size of the
             // largest e: a term's size is |N_r/d_r| |e_r|^{k−1} (|e_r| + k max|e|).
             let mut sum = Complex::new(0.0, 0.0);
