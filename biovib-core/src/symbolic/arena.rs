@@ -438,17 +438,12 @@ impl Arena {
         powers.sort_by_key(|&(base, _)| base);
         let mut ops: Vec<Id> = Vec::with_capacity(powers.len() + 1);
         let mut reflatten = false;
-        let mut at = 0;
-        while at < powers.len() {
-            let base = powers[at].0;
-            let run = powers[at..].iter().take_while(|(b, _)| *b == base).count();
-            let e = if run == 1 {
-                powers[at].1
-            } else {
-                let exponents: Vec<Id> = powers[at..at + run].iter().map(|&(_, e)| e).collect();
-                self.add(exponents)
+        for run in powers.chunk_by(|a, b| a.0 == b.0) {
+            let base = run[0].0;
+            let e = match run {
+                [(_, e)] => *e,
+                _ => self.add(run.iter().map(|&(_, e)| e).collect::<Vec<Id>>()),
             };
-            at += run;
             let f = self.pow(base, e);
             match self.node(f) {
                 Node::Num(n) => coefficient *= n.value(),
