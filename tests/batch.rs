@@ -14,7 +14,7 @@ use proptest::prelude::*;
 
 pendulum_chain!(chain3, 3);
 
-/// The 8-link test chain with the benchmarks' parameters.
+/// The 8-link test chain with the EoM benchmark's parameters (uniform links).
 fn eight_links() -> chain8::chain8::Model {
     chain8::chain8::Model::new(chain8::chain8::Params {
         m: [1.0; 8],
