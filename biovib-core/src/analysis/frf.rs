@@ -382,16 +382,9 @@ impl ModalBasis {
         let times_iw = |z: Complex<f64>| c(-z.im * w, z.re * w);
         let (mut value, mut size) = (direct, direct.l1_norm());
         let mut singular = false;
-        for (r, (coefficients, term)) in numerators.iter().zip(terms.iter_mut()).enumerate() {
-            let denominator = match &self.poles {
-                Poles::Real(p) => {
-                    // e_r from the pole itself: d_r + ω² would lose ω_r²'s digits to ω².
-                    let (w2r, cr) = p[r];
-                    e[r] = c(w2r, w * cr);
-                    c(w2r + w2, w * cr)
-                }
-                Poles::Complex(l) => c(0.0, w) - l[r],
-            };
+        let mut add = |coefficients: &[Complex<f64>; 5],
+                       term: &mut Complex<f64>,
+                       denominator: Complex<f64>| {
             let size_squared = denominator.norm_sqr();
             singular |= size_squared == 0.0;
             // Σ a_p (iω)^p by even and odd powers: (iω)² = −ω², real, so no complex product
@@ -401,6 +394,23 @@ impl ModalBasis {
             *term = numerator * denominator.conj() * (1.0 / size_squared);
             size += term.l1_norm();
             value += *term;
+        };
+        // The pole's kind chosen once, outside the modes' loop.
+        let modes = numerators.iter().zip(terms.iter_mut());
+        match &self.poles {
+            Poles::Real(p) => {
+                for ((coefficients, term), (&(w2r, cr), e)) in modes.zip(p.iter().zip(e.iter_mut()))
+                {
+                    // e_r from the pole itself: d_r + ω² would lose ω_r²'s digits to ω².
+                    *e = c(w2r, w * cr);
+                    add(coefficients, term, c(w2r + w2, w * cr));
+                }
+            }
+            Poles::Complex(l) => {
+                for ((coefficients, term), l) in modes.zip(l) {
+                    add(coefficients, term, c(0.0, w) - l);
+                }
+            }
         }
         (!singular).then_some((value, size))
     }
