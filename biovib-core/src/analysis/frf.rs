@@ -19,6 +19,7 @@ use nalgebra::{Complex, DMatrix, DVector};
 use super::high_frequency::HighFrequency;
 use super::sparse_ldl::{DynamicStiffness, SparseLdl};
 
+use crate::lanes::{LaneKernel, run_widest};
 use crate::model::LinearSystem;
 use crate::symbolic::format_number;
 
@@ -339,8 +340,8 @@ impl ModalBasis {
 
     /// Each mode's numerator `ρ_r β_r` as a polynomial in s = iω, coefficients of s⁰ … s⁴ (β
     /// and ρ are quadratics in s: −ω² = s²), for the response rows `weights` (see
-    /// [`response_rows`]).
-    fn numerators(&self, weights: &[Vec<f64>; 3]) -> Vec<[Complex<f64>; 5]> {
+    /// [`response_rows`]), beside the poles.
+    fn terms(&self, weights: &[Vec<f64>; 3]) -> ModalTerms {
         let phi = &self.shapes;
         let (n, modes) = phi.shape();
         // The rows in modal coordinates.
@@ -351,68 +352,27 @@ impl ModalBasis {
         };
         let [r0, r1, r2] = [row(&weights[0]), row(&weights[1]), row(&weights[2])];
         let [p0, p1, p2] = &self.participation;
-        (0..modes)
-            .map(|r| {
-                let (rho, beta) = ([r0[r], r1[r], r2[r]], [p0[r], p1[r], p2[r]]);
-                let mut coefficients = [Complex::new(0.0, 0.0); 5];
-                for (a, rho) in rho.iter().enumerate() {
-                    for (b, beta) in beta.iter().enumerate() {
-                        coefficients[a + b] += rho * beta;
-                    }
+        let numerators = (0..modes).map(|r| {
+            let (rho, beta) = ([r0[r], r1[r], r2[r]], [p0[r], p1[r], p2[r]]);
+            let mut coefficients = [Complex::new(0.0, 0.0); 5];
+            for (a, rho) in rho.iter().enumerate() {
+                for (b, beta) in beta.iter().enumerate() {
+                    coefficients[a + b] += rho * beta;
                 }
-                coefficients
-            })
-            .collect()
-    }
-
-    /// The modal sum `direct + Σ_r N_r/d_r` at `w` (rad/s) and the terms' summed sizes
-    /// (|re| + |im|, within √2 of the modulus), each term written to `terms`; for real modes
-    /// also `e_r = ω_r² + iω c_r` to `e`. `None` when a denominator is zero.
-    fn terms_at(
-        &self,
-        numerators: &[[Complex<f64>; 5]],
-        direct: Complex<f64>,
-        w: f64,
-        terms: &mut [Complex<f64>],
-        e: &mut [Complex<f64>],
-    ) -> Option<(Complex<f64>, f64)> {
-        let c = |re: f64, im: f64| Complex::new(re, im);
-        let w2 = -w * w;
-        // z · iω without a full complex product.
-        let times_iw = |z: Complex<f64>| c(-z.im * w, z.re * w);
-        let (mut value, mut size) = (direct, direct.l1_norm());
-        let mut singular = false;
-        let mut add = |coefficients: &[Complex<f64>; 5],
-                       term: &mut Complex<f64>,
-                       denominator: Complex<f64>| {
-            let size_squared = denominator.norm_sqr();
-            singular |= size_squared == 0.0;
-            // Σ a_p (iω)^p by even and odd powers: (iω)² = −ω², real, so no complex product
-            // but the one by iω.
-            let [a0, a1, a2, a3, a4] = *coefficients;
-            let numerator = a0 + (a2 + a4 * w2) * w2 + times_iw(a1 + a3 * w2);
-            *term = numerator * denominator.conj() * (1.0 / size_squared);
-            size += term.l1_norm();
-            value += *term;
-        };
-        // The pole's kind chosen once, outside the modes' loop.
-        let modes = numerators.iter().zip(terms.iter_mut());
+            }
+            coefficients
+        });
         match &self.poles {
-            Poles::Real(p) => {
-                for ((coefficients, term), (&(w2r, cr), e)) in modes.zip(p.iter().zip(e.iter_mut()))
-                {
-                    // e_r from the pole itself: d_r + ω² would lose ω_r²'s digits to ω².
-                    *e = c(w2r, w * cr);
-                    add(coefficients, term, c(w2r + w2, w * cr));
-                }
-            }
-            Poles::Complex(l) => {
-                for ((coefficients, term), l) in modes.zip(l) {
-                    add(coefficients, term, c(0.0, w) - l);
-                }
-            }
+            // Real shapes and participations: the imaginary parts are zero.
+            Poles::Real(poles) => ModalTerms::Real {
+                poles: poles.clone(),
+                numerators: numerators.map(|a| a.map(|a| a.re)).collect(),
+            },
+            Poles::Complex(poles) => ModalTerms::Complex {
+                poles: poles.clone(),
+                numerators: numerators.collect(),
+            },
         }
-        (!singular).then_some((value, size))
     }
 
     fn response(
@@ -423,10 +383,11 @@ impl ModalBasis {
         freq_hz: &[f64],
     ) -> Result<FrequencyResponse, FrfError> {
         let c = |re: f64, im: f64| Complex::new(re, im);
-        let (n, modes) = self.shapes.shape();
+        let n = self.shapes.nrows();
         let (weights, direct) = response_rows(lin, input, response);
-        let numerators = self.numerators(&weights);
-        let mut values = Vec::with_capacity(freq_hz.len());
+        let modal = self.terms(&weights);
+        // The modal sum and the terms' summed size at every frequency.
+        let sums = modal.sums(direct, freq_hz);
         // For real modes, the highest undamped ω², above which the dynamic stiffness' real
         // part is negative definite, and the sparse factorisation's plan. (For complex modes the
         // cancelled frequencies are solved densely: at the lowest frequencies the apparent
@@ -441,30 +402,39 @@ impl ModalBasis {
             Poles::Real(p) => Some(p.iter().map(|&(w2, _)| w2).fold(0.0, f64::max)),
             Poles::Complex(_) => None,
         };
+        let cancels = |sum: &Option<(Complex<f64>, f64)>| {
+            sum.is_some_and(|(value, size)| size > self.limit * value.l1_norm())
+        };
+        // Above the modes, where the terms cancel, the expansion by moments.
+        let mut expanded = vec![None; freq_hz.len()];
+        if let (ModalTerms::Real { poles, numerators }, Some(top)) = (&modal, top) {
+            let above: Vec<usize> = (0..freq_hz.len())
+                .filter(|&i| {
+                    let w = TAU * freq_hz[i];
+                    cancels(&sums[i]) && w * w > top
+                })
+                .collect();
+            if !above.is_empty()
+                && let Some(mut expansion) = HighFrequency::new(lin, input, &weights)
+            {
+                let w: Vec<f64> = above.iter().map(|&i| TAU * freq_hz[i]).collect();
+                let sums = expansion.sums(poles, numerators, direct, &w, self.limit);
+                for (&i, sum) in above.iter().zip(sums) {
+                    expanded[i] = sum;
+                }
+            }
+        }
+        let mut values = Vec::with_capacity(freq_hz.len());
         let mut ldl: Option<SparseLdl> = None;
-        // Above the modes, the expansion by moments (made at the first frequency it serves).
-        let mut expansion: Option<Option<HighFrequency>> = None;
-        // This frequency's terms N_r/d_r and, for real modes, e_r = ω_r² + iω c_r.
-        let (mut terms, mut e) = (vec![c(0.0, 0.0); modes], vec![c(0.0, 0.0); modes]);
-        let (mut x, mut b, mut work) = (vec![c(0.0, 0.0); n], vec![c(0.0, 0.0); n], Vec::new());
+        let (mut x, mut b) = (vec![c(0.0, 0.0); n], vec![c(0.0, 0.0); n]);
         // Other frequencies where the modal terms cancel, solved directly afterwards.
         let mut cancelled = Vec::new();
-        for &f in freq_hz {
+        for ((&f, sum), expanded) in freq_hz.iter().zip(sums).zip(expanded) {
             let w = TAU * f;
-            let direct = c(direct[0] - w * w * direct[2], w * direct[1]);
             // Where the terms cancel, the sum keeps fewer digits than the terms, and this
             // frequency is computed otherwise below.
-            let (mut value, mut size) = self
-                .terms_at(&numerators, direct, w, &mut terms, &mut e)
-                .ok_or(FrfError::Singular { freq_hz: f })?;
-            if size > self.limit * value.l1_norm()
-                && let Some(top) = top
-                && w * w > top
-                && let Some(expansion) = expansion
-                    .get_or_insert_with(|| HighFrequency::new(lin, input, &weights))
-                    .as_mut()
-                && let Some(sum) = expansion.sum(w, &mut terms, &e, direct, self.limit)
-            {
+            let (mut value, mut size) = sum.ok_or(FrfError::Singular { freq_hz: f })?;
+            if let Some(sum) = expanded {
                 value = sum;
                 size = 0.0;
             }
@@ -481,8 +451,8 @@ impl ModalBasis {
                     // Planned at the first cancelled frequency: most sweeps of few coordinates
                     // never need it.
                     let ldl = ldl.get_or_insert_with(|| SparseLdl::new(&stiffness));
-                    if ldl.solve(&stiffness, w, &mut x, &mut work)
-                        && (w * w > top || ldl.backward_error(&stiffness, w, &x, &b) <= 1e-13)
+                    if ldl.solve(w, &mut x)
+                        && (w * w > top || ldl.backward_error(w, &x, &b) <= 1e-13)
                     {
                         values.push(response_value(lin, input, response, w, &x));
                         continue;
@@ -505,6 +475,171 @@ impl ModalBasis {
             freq_hz: freq_hz.to_vec(),
             values,
         })
+    }
+}
+
+/// The terms `N_r/d_r` of one response: each mode's pole and numerator.
+enum ModalTerms {
+    /// Real modes: `(ω_r², c_r)` and the numerators' real coefficients of s⁰ … s⁴.
+    Real {
+        poles: Vec<(f64, f64)>,
+        numerators: Vec<[f64; 5]>,
+    },
+    /// Complex modes: `λ_r` and the numerators' coefficients.
+    Complex {
+        poles: Vec<Complex<f64>>,
+        numerators: Vec<[Complex<f64>; 5]>,
+    },
+}
+
+/// One real mode's term `N/d` at `w` (rad/s), `minus_w2 = −ω²`, as (re, im), and `|d|²`:
+/// `d = ω_r² − ω² + iω c_r`, `N = p + iq` summed by even and odd powers of s = iω (s² = −ω² is
+/// real, so no complex product is needed), and `N/d = N d̄ / |d|²`.
+#[inline(always)]
+pub(super) fn real_term(
+    (w2r, cr): (f64, f64),
+    [a0, a1, a2, a3, a4]: [f64; 5],
+    w: f64,
+    minus_w2: f64,
+) -> (f64, f64, f64) {
+    let (x, y) = (w2r + minus_w2, w * cr);
+    let p = a0 + (a2 + a4 * minus_w2) * minus_w2;
+    let q = (a1 + a3 * minus_w2) * w;
+    let size_squared = x * x + y * y;
+    let inverse = 1.0 / size_squared;
+    (
+        (p * x + q * y) * inverse,
+        (q * x - p * y) * inverse,
+        size_squared,
+    )
+}
+
+impl ModalTerms {
+    /// The modal sum `direct + Σ_r N_r/d_r` at `w` (rad/s) and the terms' summed sizes
+    /// (|re| + |im|, within √2 of the modulus). `None` when a denominator is zero.
+    fn at(&self, direct: Complex<f64>, w: f64) -> Option<(Complex<f64>, f64)> {
+        let c = |re: f64, im: f64| Complex::new(re, im);
+        let minus_w2 = -w * w;
+        let (mut value, mut size) = (direct, direct.l1_norm());
+        let mut singular = false;
+        match self {
+            ModalTerms::Real { poles, numerators } => {
+                for (&pole, &a) in poles.iter().zip(numerators) {
+                    let (re, im, size_squared) = real_term(pole, a, w, minus_w2);
+                    singular |= size_squared == 0.0;
+                    size += re.abs() + im.abs();
+                    value += c(re, im);
+                }
+            }
+            ModalTerms::Complex { poles, numerators } => {
+                // z · iω without a full complex product.
+                let times_iw = |z: Complex<f64>| c(-z.im * w, z.re * w);
+                for (l, &[a0, a1, a2, a3, a4]) in poles.iter().zip(numerators) {
+                    let denominator = c(0.0, w) - l;
+                    let size_squared = denominator.norm_sqr();
+                    singular |= size_squared == 0.0;
+                    // Σ a_p (iω)^p by even and odd powers, as for real modes.
+                    let numerator =
+                        a0 + (a2 + a4 * minus_w2) * minus_w2 + times_iw(a1 + a3 * minus_w2);
+                    let term = numerator * denominator.conj() * (1.0 / size_squared);
+                    size += term.l1_norm();
+                    value += term;
+                }
+            }
+        }
+        (!singular).then_some((value, size))
+    }
+
+    /// [`ModalTerms::at`]'s sum and size at every frequency `freq_hz` of a sweep, with the
+    /// response's direct part `direct` multiplying 1, s and s². Real modes in SIMD lanes of
+    /// frequencies (see [`RealSweep`]), complex modes one by one.
+    fn sums(&self, direct: [f64; 3], freq_hz: &[f64]) -> Vec<Option<(Complex<f64>, f64)>> {
+        let direct_at = |w: f64| Complex::new(direct[0] - w * w * direct[2], w * direct[1]);
+        match self {
+            ModalTerms::Real { poles, numerators } => {
+                let mut sums = Vec::with_capacity(freq_hz.len());
+                run_widest(RealSweep {
+                    poles,
+                    numerators,
+                    direct,
+                    freq_hz,
+                    sums: &mut sums,
+                });
+                // A zero denominator (or an overflow) shows as a size that is not finite; the
+                // one-by-one sum tells which.
+                for (sum, &f) in sums.iter_mut().zip(freq_hz) {
+                    if sum.is_some_and(|(_, size)| !size.is_finite()) {
+                        let w = TAU * f;
+                        *sum = self.at(direct_at(w), w);
+                    }
+                }
+                sums
+            }
+            ModalTerms::Complex { .. } => freq_hz
+                .iter()
+                .map(|&f| {
+                    let w = TAU * f;
+                    self.at(direct_at(w), w)
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Frequencies the real-mode sweep takes at once: its five arrays of them stay in the
+/// first-level cache.
+const SWEEP_BLOCK: usize = 256;
+
+/// The real-mode sums `direct + Σ_r N_r/d_r` and the terms' summed sizes (|re| + |im|) at
+/// every frequency of a sweep, the same operations in the same order as
+/// [`ModalTerms::at`] and so the same values bit for bit. The modes are the outer loop
+/// and a block of frequencies the inner one: each frequency keeps its own sums, so the inner
+/// loop runs in SIMD lanes of frequencies without reordering any sum.
+struct RealSweep<'a> {
+    /// `(ω_r², c_r)` of each mode.
+    poles: &'a [(f64, f64)],
+    /// Each mode's numerator, coefficients of s⁰ … s⁴ (real for real modes).
+    numerators: &'a [[f64; 5]],
+    /// The response's direct part, multiplying 1, s and s².
+    direct: [f64; 3],
+    freq_hz: &'a [f64],
+    sums: &'a mut Vec<Option<(Complex<f64>, f64)>>,
+}
+
+impl LaneKernel for RealSweep<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        let [mut w, mut minus_w2, mut re, mut im, mut size] = [[0.0; SWEEP_BLOCK]; 5];
+        for block in self.freq_hz.chunks(SWEEP_BLOCK) {
+            let n = block.len();
+            let (w, minus_w2) = (&mut w[..n], &mut minus_w2[..n]);
+            let (re, im, size) = (&mut re[..n], &mut im[..n], &mut size[..n]);
+            for i in 0..n {
+                w[i] = TAU * block[i];
+                minus_w2[i] = -w[i] * w[i];
+                let direct = Complex::new(
+                    self.direct[0] - w[i] * w[i] * self.direct[2],
+                    w[i] * self.direct[1],
+                );
+                (re[i], im[i], size[i]) = (direct.re, direct.im, direct.l1_norm());
+            }
+            for (&pole, &a) in self.poles.iter().zip(self.numerators) {
+                for i in 0..n {
+                    let (t_re, t_im, _) = real_term(pole, a, w[i], minus_w2[i]);
+                    re[i] += t_re;
+                    im[i] += t_im;
+                    size[i] += t_re.abs() + t_im.abs();
+                }
+            }
+            self.sums.extend(
+                re.iter()
+                    .zip(im.iter())
+                    .zip(size.iter())
+                    .map(|((&re, &im), &size)| Some((Complex::new(re, im), size))),
+            );
+        }
     }
 }
 
@@ -783,11 +918,8 @@ mod tests {
         }
     }
 
-    /// Far above the modes, where the modal terms cancel, the expansion by exact moments
-    /// (`high_frequency`) gives the direct solve's response at every coordinate of a
-    /// base-excited chain of five masses with Rayleigh damping, and its apparent mass.
-    #[test]
-    fn far_above_the_modes_the_moments_keep_the_digits() {
+    /// A base-excited chain of 5 masses with Rayleigh damping `C = αM + βK` (real modes).
+    fn rayleigh_chain() -> LinearSystem {
         let n = 5;
         let masses = [2.0, 1.5, 1.0, 0.7, 0.4];
         let springs = [3.0e4, 2.0e4, 1.2e4, 8.0e3, 5.0e3];
@@ -809,7 +941,7 @@ mod tests {
         let mut f_q = DMatrix::zeros(1, n);
         f_q[(0, 0)] = -springs[0];
         let f_qd = &f_q * beta;
-        let lin = LinearSystem {
+        LinearSystem {
             m,
             k,
             c,
@@ -820,7 +952,16 @@ mod tests {
             f_u: DMatrix::from_element(1, 1, springs[0]),
             f_ud: DMatrix::from_element(1, 1, springs[0] * beta),
             ..LinearSystem::zeros_generic(nalgebra::Dyn(n), nalgebra::Dyn(1))
-        };
+        }
+    }
+
+    #[test]
+    /// Far above the modes, where the modal terms cancel, the expansion by exact moments
+    /// (`high_frequency`) gives the direct solve's response at every coordinate of a
+    /// base-excited chain of five masses with Rayleigh damping, and its apparent mass.
+    fn far_above_the_modes_the_moments_keep_the_digits() {
+        let n = 5;
+        let lin = rayleigh_chain();
         let f = sweep(0.5, 1.0e5, 300, true).unwrap();
         let mut responses: Vec<Response> = (0..n).map(Response::Transmissibility).collect();
         responses.push(Response::ApparentMass);
@@ -829,10 +970,6 @@ mod tests {
             Poles::Real(p) => p.iter().map(|&(w2, _)| w2).fold(0.0, f64::max),
             Poles::Complex(_) => panic!("Rayleigh damping keeps the real modes"),
         };
-        let (mut terms, mut e) = (
-            vec![Complex::new(0.0, 0.0); n],
-            vec![Complex::new(0.0, 0.0); n],
-        );
         let mut served = 0;
         for r in &responses {
             let modal = frequency_response(&lin, 0, r, &f).unwrap();
@@ -846,24 +983,29 @@ mod tests {
             // The expansion itself, where the plain modal sum cancels above the modes: it
             // serves every such frequency beyond twice the top mode, to the direct solve's digits.
             let (weights, d) = response_rows(&lin, 0, r);
-            let numerators = basis.numerators(&weights);
+            let ModalTerms::Real { poles, numerators } = basis.terms(&weights) else {
+                panic!("real modes")
+            };
+            let modal = basis.terms(&weights);
+            let (w, want): (Vec<f64>, Vec<Complex<f64>>) = f
+                .iter()
+                .zip(&direct.values)
+                .map(|(fi, want)| (TAU * fi, *want))
+                .filter(|&(w, _)| {
+                    let direct = Complex::new(d[0] - w * w * d[2], w * d[1]);
+                    let (value, size) = modal.at(direct, w).unwrap();
+                    w * w > 4.0 * top && size > basis.limit * value.l1_norm()
+                })
+                .unzip();
             let mut expansion = HighFrequency::new(&lin, 0, &weights).unwrap();
-            for (fi, want) in f.iter().zip(&direct.values) {
-                let w = TAU * fi;
-                let direct = Complex::new(d[0] - w * w * d[2], w * d[1]);
-                let (value, size) = basis
-                    .terms_at(&numerators, direct, w, &mut terms, &mut e)
-                    .unwrap();
-                if w * w <= 4.0 * top || size <= basis.limit * value.l1_norm() {
-                    continue;
-                }
-                let sum = expansion
-                    .sum(w, &mut terms, &e, direct, basis.limit)
-                    .unwrap_or_else(|| panic!("{r:?} at {fi} Hz: no expansion"));
-                let got = per_motion(r, w, sum);
+            let sums = expansion.sums(&poles, &numerators, d, &w, basis.limit);
+            for ((sum, w), want) in sums.iter().zip(&w).zip(&want) {
+                let f = w / TAU;
+                let sum = sum.unwrap_or_else(|| panic!("{r:?} at {f} Hz: no expansion"));
+                let got = per_motion(r, *w, sum);
                 assert!(
                     (got - want).norm() <= 1e-12 * want.norm(),
-                    "{r:?} at {fi} Hz"
+                    "{r:?} at {f} Hz"
                 );
                 served += 1;
             }
@@ -872,6 +1014,48 @@ mod tests {
             served >= 500,
             "only {served} frequencies served by the expansion"
         );
+    }
+
+    #[test]
+    fn real_modes_in_lanes_give_the_one_by_one_sums_bit_for_bit() {
+        let lin = rayleigh_chain();
+        let n = lin.m.nrows();
+        let basis = ModalBasis::of(&lin, 0).unwrap();
+        // Across two blocks of the sweep and a short last one.
+        let f = sweep(0.5, 1.0e5, 2 * SWEEP_BLOCK + 37, true).unwrap();
+        let bits =
+            |(v, size): (Complex<f64>, f64)| (v.re.to_bits(), v.im.to_bits(), size.to_bits());
+        for r in (0..n)
+            .map(Response::Transmissibility)
+            .chain([Response::ApparentMass])
+        {
+            let (weights, d) = response_rows(&lin, 0, &r);
+            let modal = basis.terms(&weights);
+            assert!(matches!(modal, ModalTerms::Real { .. }));
+            let sums = modal.sums(d, &f);
+            assert_eq!(sums.len(), f.len());
+            for (sum, fi) in sums.iter().zip(&f) {
+                let w = TAU * fi;
+                let one = modal
+                    .at(Complex::new(d[0] - w * w * d[2], w * d[1]), w)
+                    .unwrap();
+                assert_eq!(sum.map(bits), Some(bits(one)), "{r:?} at {fi} Hz");
+            }
+        }
+    }
+
+    #[test]
+    fn an_undamped_resonance_hit_exactly_is_a_typed_error() {
+        // ω_n² = (2π · 10 Hz)² exactly, so that the sweep's 10 Hz zeroes the denominator.
+        let w0 = TAU * 10.0;
+        let lin = oscillator(1.0, 0.0, w0 * w0);
+        let f = [2.0, 5.0, 10.0, 20.0, 40.0];
+        for path in [frequency_response, frequency_response_direct] {
+            assert_eq!(
+                path(&lin, 0, &Response::Transmissibility(0), &f),
+                Err(FrfError::Singular { freq_hz: 10.0 })
+            );
+        }
     }
 
     #[test]

@@ -20,10 +20,16 @@
 //!
 //! M must be diagonal, so that `M⁻¹` is exact to one rounding per entry; the bound of the
 //! moments then follows from the products alone.
+//!
+//! The expansion runs over blocks of frequencies at once, each frequency with sums of its own,
+//! so that its loops run in SIMD lanes of frequencies in the order a single frequency would
+//! sum them.
 
 use nalgebra::{Complex, DMatrix, DVector};
 
+use super::frf::real_term;
 use super::modes::is_diagonal;
+use crate::lanes::{LaneKernel, run_widest};
 use crate::model::LinearSystem;
 
 /// The moments' polynomials, grown on demand.
@@ -41,8 +47,6 @@ pub(super) struct HighFrequency {
     v_bound: Vec<DVector<f64>>,
     /// Per moment j: the coefficients of `S_j(s)` and of its bound, s⁰ first.
     moments: Vec<(Vec<f64>, Vec<f64>)>,
-    /// Scratch of one size per mode.
-    sizes: Vec<f64>,
 }
 
 /// Most moments tried: the response at the far end of a chain of n masses cancels to depth
@@ -82,7 +86,6 @@ impl HighFrequency {
             v_bound: v.iter().map(|c| c.abs()).collect(),
             v,
             moments: Vec::new(),
-            sizes: Vec::new(),
         };
         expansion.push_moment();
         Some(expansion)
@@ -116,70 +119,173 @@ impl HighFrequency {
         self.push_moment();
     }
 
-    /// `direct + Σ_r N_r/d_r` at `w` (rad/s, above every mode) from the `terms` `N_r/d_r`
-    /// (overwritten) and the modes' `e_r = ω_r² + iω c_r`: the first expansion whose error, in the size units of
-    /// the plain sum's test (a term's size standing for a few units of rounding of it), is
-    /// within `limit` of the value; `None` when none up to [`most_moments`] is.
-    pub(super) fn sum(
+    /// `direct + Σ_r N_r/d_r` at each angular frequency of `w` (rad/s, every one above every
+    /// mode) for the real modes' `poles` `(ω_r², c_r)` and `numerators` (see
+    /// [`real_term`]), with the response's direct part `direct` multiplying 1, s and s²: the
+    /// first expansion whose error, in the size units of the plain sum's test (a term's size
+    /// standing for a few units of rounding of it), is within `limit` of the value; `None`
+    /// where none up to [`most_moments`] is.
+    pub(super) fn sums(
         &mut self,
-        w: f64,
-        terms: &mut [Complex<f64>],
-        e: &[Complex<f64>],
-        direct: Complex<f64>,
+        poles: &[(f64, f64)],
+        numerators: &[[f64; 5]],
+        direct: [f64; 3],
+        w: &[f64],
         limit: f64,
-    ) -> Option<Complex<f64>> {
-        let w2 = w * w;
+    ) -> Vec<Option<Complex<f64>>> {
+        let mut out = vec![None; w.len()];
+        let mut rows = vec![0.0; 3 * poles.len() * BLOCK];
+        for (w, out) in w.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {
+            run_widest(Block {
+                expansion: &mut *self,
+                poles,
+                numerators,
+                direct,
+                w,
+                limit,
+                rows: &mut rows,
+                out,
+            });
+        }
+        out
+    }
+}
+
+/// Frequencies the expansion takes at once.
+const BLOCK: usize = 64;
+
+/// [`HighFrequency::sums`] at one block of at most [`BLOCK`] frequencies. Every frequency
+/// keeps its own sums, so that the loops over a block run in SIMD lanes of frequencies; the
+/// moments, shared by all, are grown between the orders.
+struct Block<'a> {
+    expansion: &'a mut HighFrequency,
+    poles: &'a [(f64, f64)],
+    numerators: &'a [[f64; 5]],
+    direct: [f64; 3],
+    w: &'a [f64],
+    limit: f64,
+    /// Scratch of three rows of [`BLOCK`] per mode.
+    rows: &'a mut [f64],
+    out: &'a mut [Option<Complex<f64>>],
+}
+
+impl LaneKernel for Block<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        let Block {
+            expansion,
+            poles,
+            numerators,
+            direct,
+            w,
+            limit,
+            rows,
+            out,
+        } = self;
+        let f = w.len();
+        let n = expansion.p.nrows();
+        let block = || [0.0f64; BLOCK];
+        // Per mode (rows of f): the terms N_r/d_r, multiplied by e_r at each order, and their
+        // sizes |N_r/d_r| |e_r|^{k−1}, the remainder's terms' size before the last factor.
+        let (t_re, rest) = rows.split_at_mut(poles.len() * BLOCK);
+        let (t_im, before) = rest.split_at_mut(poles.len() * BLOCK);
+        let row = |r: usize| r * BLOCK..r * BLOCK + f;
         // The largest |e_r|: every e_r is exact to rounding of it (ω_r² to rounding of
         // ω_top², ω c_r to rounding of the largest modal damping).
-        let top = e.iter().fold(0.0f64, |m, e| m.max(e.l1_norm()));
-        let s = Complex::new(0.0, w);
-        // Per mode |N_r/d_r| |e_r|^{k−1}, the remainder's terms' size before the last factor.
-        self.sizes.clear();
-        self.sizes.extend(terms.iter().map(|t| t.l1_norm()));
-        // ω^{−2k}, and the moments' sum and error bound so far.
-        let mut scale = 1.0;
-        let mut moments = Complex::new(0.0, 0.0);
-        let mut moments_error = 0.0;
-        for k in 1..=most_moments(self.p.nrows()) {
-            if self.moments.len() < k {
-                self.grow();
-            }
-            // −S_{k−1}(s)/ω^{2k}, its coefficients by Horner in s, their bound in ω.
-            let (coefficients, bound) = &self.moments[k - 1];
-            let value = coefficients
-                .iter()
-                .rev()
-                .fold(Complex::new(0.0, 0.0), |acc, &a| acc * s + a);
-            let bound_at = bound.iter().rev().fold(0.0, |acc, &a| acc * w + a);
-            scale /= w2;
-            if scale < f64::MIN_POSITIVE {
-                // ω^{−2k} underflows: the remainder and every error bound would vanish with it
-                // and a truncated sum pass the test.
-                return None;
-            }
-            moments -= value * scale;
-            // A product of k matrices and two weights rounds (k + 2)·(n + 3) times at most.
-            moments_error +=
-                (((k + 2) * (self.p.nrows() + 3)) as f64) * f64::EPSILON * bound_at * scale;
-            // The remainder Σ N_r e_r^k / d_r. Each e_r^k carries k errors of the size of the
-            // largest e: a term's size is |N_r/d_r| |e_r|^{k−1} (|e_r| + k max|e|).
-            let mut sum = Complex::new(0.0, 0.0);
-            let mut size = direct.l1_norm();
-            for ((term, e), before) in terms.iter_mut().zip(e).zip(self.sizes.iter_mut()) {
-                *term *= *e;
-                sum += *term;
-                let e_size = e.l1_norm();
-                size += *before * (e_size + k as f64 * top);
-                *before *= e_size;
-            }
-            let total = direct + moments + sum * scale;
-            // The moments' error in the size units of the terms (each exact to a few units of
-            // rounding: a term's size stands for ≈ 4 ε of it).
-            let error = size * scale + moments_error / (4.0 * f64::EPSILON);
-            if error <= limit * total.l1_norm() {
-                return Some(total);
+        let mut top = block();
+        for (r, (&pole, &a)) in poles.iter().zip(numerators).enumerate() {
+            let (t_re, t_im, before) = (&mut t_re[row(r)], &mut t_im[row(r)], &mut before[row(r)]);
+            for i in 0..f {
+                let (re, im, _) = real_term(pole, a, w[i], -w[i] * w[i]);
+                (t_re[i], t_im[i], before[i]) = (re, im, re.abs() + im.abs());
+                top[i] = top[i].max(pole.0.abs() + (w[i] * pole.1).abs());
             }
         }
-        None
+        let (mut direct_re, mut direct_im) = (block(), block());
+        for i in 0..f {
+            direct_re[i] = direct[0] - w[i] * w[i] * direct[2];
+            direct_im[i] = w[i] * direct[1];
+        }
+        // ω^{−2k}, and the moments' sum and error bound so far.
+        let mut scale = [1.0; BLOCK];
+        let (mut moments_re, mut moments_im, mut moments_error) = (block(), block(), block());
+        let (mut value_re, mut value_im, mut bound_at) = (block(), block(), block());
+        let (mut sum_re, mut sum_im, mut size) = (block(), block(), block());
+        // A frequency is open until its expansion is accepted or has failed.
+        let mut open = [false; BLOCK];
+        open[..f].fill(true);
+        for k in 1..=most_moments(n) {
+            if expansion.moments.len() < k {
+                expansion.grow();
+            }
+            // −S_{k−1}(s)/ω^{2k}, its coefficients by Horner in s = iω, their bound in ω.
+            let (coefficients, bound) = &expansion.moments[k - 1];
+            value_re[..f].fill(0.0);
+            value_im[..f].fill(0.0);
+            bound_at[..f].fill(0.0);
+            for (&a, &b) in coefficients.iter().zip(bound).rev() {
+                for i in 0..f {
+                    (value_re[i], value_im[i]) = (a - value_im[i] * w[i], value_re[i] * w[i]);
+                    bound_at[i] = bound_at[i] * w[i] + b;
+                }
+            }
+            for i in 0..f {
+                scale[i] /= w[i] * w[i];
+                moments_re[i] -= value_re[i] * scale[i];
+                moments_im[i] -= value_im[i] * scale[i];
+                // A product of k matrices and two weights rounds (k + 2)·(n + 3) times at
+                // most.
+                moments_error[i] +=
+                    (((k + 2) * (n + 3)) as f64) * f64::EPSILON * bound_at[i] * scale[i];
+                (sum_re[i], sum_im[i]) = (0.0, 0.0);
+                size[i] = direct_re[i].abs() + direct_im[i].abs();
+            }
+            // The remainder Σ N_r e_r^k / d_r. Each e_r^k carries k errors of the size of the
+            // largest e: a term's size is |N_r/d_r| |e_r|^{k−1} (|e_r| + k max|e|).
+            for (r, &(w2r, cr)) in poles.iter().enumerate() {
+                let (t_re, t_im, before) =
+                    (&mut t_re[row(r)], &mut t_im[row(r)], &mut before[row(r)]);
+                for i in 0..f {
+                    // e_r from the pole itself: d_r + ω² would lose ω_r²'s digits to ω².
+                    let (e_re, e_im) = (w2r, w[i] * cr);
+                    (t_re[i], t_im[i]) = (
+                        t_re[i] * e_re - t_im[i] * e_im,
+                        t_re[i] * e_im + t_im[i] * e_re,
+                    );
+                    sum_re[i] += t_re[i];
+                    sum_im[i] += t_im[i];
+                    let e_size = e_re.abs() + e_im.abs();
+                    size[i] += before[i] * (e_size + k as f64 * top[i]);
+                    before[i] *= e_size;
+                }
+            }
+            for i in 0..f {
+                if !open[i] {
+                    continue;
+                }
+                if scale[i] < f64::MIN_POSITIVE {
+                    // ω^{−2k} underflows: the remainder and every error bound would vanish
+                    // with it and a truncated sum pass the test.
+                    open[i] = false;
+                    continue;
+                }
+                let total = Complex::new(
+                    direct_re[i] + moments_re[i] + sum_re[i] * scale[i],
+                    direct_im[i] + moments_im[i] + sum_im[i] * scale[i],
+                );
+                // The moments' error in the size units of the terms (each exact to a few
+                // units of rounding: a term's size stands for ≈ 4 ε of it).
+                let error = size[i] * scale[i] + moments_error[i] / (4.0 * f64::EPSILON);
+                if error <= limit * total.l1_norm() {
+                    out[i] = Some(total);
+                    open[i] = false;
+                }
+            }
+            if !open.contains(&true) {
+                break;
+            }
+        }
     }
 }

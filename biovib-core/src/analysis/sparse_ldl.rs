@@ -30,20 +30,48 @@ impl DynamicStiffness<'_> {
     }
 }
 
-/// The elimination order and the filled pattern of `Z`, computed once for a sweep.
+/// One structurally non-zero entry (i, j), i ≤ j, of K, M and C, with its values.
+#[derive(Debug, Clone, Copy)]
+struct Coupling {
+    /// Row and column in coordinates.
+    i: usize,
+    j: usize,
+    /// Its place in the factorisation's scratch (see [`SparseLdl::solve`]).
+    place: usize,
+    /// `K_ij`, `M_ij` and `C_ij`.
+    k: f64,
+    m: f64,
+    c: f64,
+}
+
+impl Coupling {
+    /// `Z_ij(ω)` at angular frequency `w` (rad/s), `w2 = ω²`.
+    #[inline]
+    fn at(&self, w: f64, w2: f64) -> Complex<f64> {
+        Complex::new(self.k - w2 * self.m, w * self.c)
+    }
+}
+
+/// The elimination order and the filled pattern of `Z` with its entries' values, computed
+/// once for a sweep, and the scratch its solves reuse so that a sweep allocates once.
 #[derive(Debug, Clone)]
 pub(crate) struct SparseLdl {
     /// Coordinate eliminated at each step.
     order: Vec<usize>,
     /// For each step p, the later steps coupled to it (after fill), ascending.
     below: Vec<Vec<usize>>,
-    /// The structurally non-zero entries (i, j), i ≤ j, of K, M and C in coordinates.
-    entries: Vec<(usize, usize)>,
-    /// For each entry, its index in the matrices' column-major storage and its place in the
-    /// factorisation's scratch (see [`SparseLdl::solve`]).
-    slots: Vec<(usize, usize)>,
+    /// The structurally non-zero entries of K, M and C.
+    entries: Vec<Coupling>,
     /// Every place of the scratch the factorisation reads or writes (the filled pattern).
     filled: Vec<usize>,
+    /// The factor's lower triangle in elimination steps (entry (r, q), r ≥ q, at r · n + q),
+    /// the pivots' inverses and the permuted right-hand side.
+    factor: Vec<Complex<f64>>,
+    inverses: Vec<Complex<f64>>,
+    y: Vec<Complex<f64>>,
+    /// The residual and the rows' sizes of a backward error.
+    residual: Vec<Complex<f64>>,
+    row_size: Vec<f64>,
 }
 
 impl SparseLdl {
@@ -53,12 +81,12 @@ impl SparseLdl {
         let DynamicStiffness { k, m, c } = *z;
         let n = k.nrows();
         let coupled = |i: usize, j: usize| k[(i, j)] != 0.0 || m[(i, j)] != 0.0 || c[(i, j)] != 0.0;
-        let entries: Vec<(usize, usize)> = (0..n)
+        let pairs: Vec<(usize, usize)> = (0..n)
             .flat_map(|i| (i..n).map(move |j| (i, j)))
             .filter(|&(i, j)| coupled(i, j) || coupled(j, i) || i == j)
             .collect();
         let mut graph = vec![vec![false; n]; n];
-        for &(i, j) in &entries {
+        for &(i, j) in &pairs {
             if i != j {
                 graph[i][j] = true;
                 graph[j][i] = true;
@@ -100,13 +128,19 @@ impl SparseLdl {
                 steps
             })
             .collect();
-        let place = |i: usize, j: usize| {
-            let (a, b) = (step[i].max(step[j]), step[i].min(step[j]));
-            a * n + b
-        };
-        let slots = entries
+        let entries = pairs
             .iter()
-            .map(|&(i, j)| (i + j * n, place(i, j)))
+            .map(|&(i, j)| {
+                let (a, b) = (step[i].max(step[j]), step[i].min(step[j]));
+                Coupling {
+                    i,
+                    j,
+                    place: a * n + b,
+                    k: k[(i, j)],
+                    m: m[(i, j)],
+                    c: c[(i, j)],
+                }
+            })
             .collect();
         let mut filled: Vec<usize> = (0..n).map(|p| p * n + p).collect();
         for (p, below) in below.iter().enumerate() {
@@ -117,47 +151,37 @@ impl SparseLdl {
         }
         filled.sort_unstable();
         filled.dedup();
+        let zero = Complex::new(0.0, 0.0);
         SparseLdl {
             order,
             below,
             entries,
-            slots,
             filled,
+            factor: vec![zero; n * n],
+            inverses: vec![zero; n],
+            y: vec![zero; n],
+            residual: vec![zero; n],
+            row_size: vec![0.0; n],
         }
     }
 
-    /// Solves `Z(ω) x = rhs` in place (`rhs` becomes x; coordinates as in K). `work` is
-    /// scratch, reused between calls so that a sweep allocates once. Returns false, with
-    /// `rhs` unspecified, when a pivot is not clearly non-zero (|d| ≤ 1e-14 of Z's largest
-    /// entry, or not finite).
-    pub(crate) fn solve(
-        &self,
-        z: &DynamicStiffness,
-        w: f64,
-        rhs: &mut [Complex<f64>],
-        work: &mut Vec<Complex<f64>>,
-    ) -> bool {
+    /// Solves `Z(ω) x = rhs` in place (`rhs` becomes x; coordinates as in K). Returns false,
+    /// with `rhs` unspecified, when a pivot is not clearly non-zero (|d| ≤ 1e-14 of Z's
+    /// largest entry, or not finite).
+    pub(crate) fn solve(&mut self, w: f64, rhs: &mut [Complex<f64>]) -> bool {
         let n = self.order.len();
         let zero = Complex::new(0.0, 0.0);
-        if work.len() != n * n + 2 * n {
-            work.clear();
-            work.resize(n * n + 2 * n, zero);
-        }
-        // Lower triangle in elimination steps: entry (r, q), r ≥ q, at r * n + q; then the
-        // pivots' inverses and the permuted right-hand side. Only the filled pattern is ever
-        // touched.
-        let (work, rest) = work.split_at_mut(n * n);
-        let (inverses, y) = rest.split_at_mut(n);
+        let (work, inverses, y) = (&mut self.factor, &mut self.inverses, &mut self.y);
+        // Only the filled pattern is ever touched.
         for &at in &self.filled {
             work[at] = zero;
         }
-        let (k, m, c) = (z.k.as_slice(), z.m.as_slice(), z.c.as_slice());
         let w2 = w * w;
         let mut scale: f64 = 0.0;
-        for &(at, place) in &self.slots {
-            let v = Complex::new(k[at] - w2 * m[at], w * c[at]);
+        for entry in &self.entries {
+            let v = entry.at(w, w2);
             scale = scale.max(v.l1_norm());
-            work[place] = v;
+            work[entry.place] = v;
         }
         for p in 0..n {
             let d = work[p * n + p];
@@ -207,30 +231,28 @@ impl SparseLdl {
     /// The normwise backward error of a solution `x` of `Z(ω) x = b`:
     /// ‖Zx − b‖ / (‖Z‖‖x‖ + ‖b‖), in the ∞-norm with sizes by |re| + |im|. A solve by
     /// pivoted elimination reaches a few units of rounding.
-    pub(crate) fn backward_error(
-        &self,
-        z: &DynamicStiffness,
-        w: f64,
-        x: &[Complex<f64>],
-        b: &[Complex<f64>],
-    ) -> f64 {
-        let n = self.order.len();
-        let mut residual: Vec<Complex<f64>> = b.iter().map(|v| -v).collect();
-        let mut row_size = vec![0.0f64; n];
-        for &(i, j) in &self.entries {
-            let v = z.at(i, j, w);
+    pub(crate) fn backward_error(&mut self, w: f64, x: &[Complex<f64>], b: &[Complex<f64>]) -> f64 {
+        let (residual, row_size) = (&mut self.residual, &mut self.row_size);
+        for ((r, size), b) in residual.iter_mut().zip(row_size.iter_mut()).zip(b) {
+            (*r, *size) = (-b, 0.0);
+        }
+        let w2 = w * w;
+        for entry in &self.entries {
+            let (i, j) = (entry.i, entry.j);
+            let v = entry.at(w, w2);
+            let size = v.l1_norm();
             residual[i] += v * x[j];
-            row_size[i] += v.l1_norm();
+            row_size[i] += size;
             if i != j {
                 residual[j] += v * x[i];
-                row_size[j] += v.l1_norm();
+                row_size[j] += size;
             }
         }
         let norm = |v: &[Complex<f64>]| v.iter().fold(0.0f64, |s, z| s.max(z.l1_norm()));
         let z_norm = row_size.iter().fold(0.0f64, |s, &r| s.max(r));
         let scale = z_norm * norm(x) + norm(b);
         if scale > 0.0 {
-            norm(&residual) / scale
+            norm(residual) / scale
         } else {
             0.0
         }
@@ -286,15 +308,14 @@ mod tests {
     fn a_tree_factors_without_fill_and_solves_as_the_dense_system() {
         let (k, m, c) = star();
         let z = stiffness(&k, &m, &c);
-        let ldl = SparseLdl::new(&z);
+        let mut ldl = SparseLdl::new(&z);
         // Leaves first: each step couples to one later step, the coupled leaves to two.
         assert!(ldl.updates() <= 12, "{}", ldl.updates());
-        let mut work = Vec::new();
         for w in [0.0, 3.0, 40.0, 700.0, 5000.0] {
             let dense = DMatrix::from_fn(8, 8, |i, j| z.at(i, j, w));
             let b = DVector::from_fn(8, |i, _| Complex::new(1.0 + i as f64, 0.5 - i as f64));
             let mut x = b.as_slice().to_vec();
-            assert!(ldl.solve(&z, w, &mut x, &mut work));
+            assert!(ldl.solve(w, &mut x));
             let x = DVector::from_column_slice(&x);
             let residual = (&dense * &x - &b).camax();
             let scale = dense.camax() * x.camax() + b.camax();
@@ -309,28 +330,25 @@ mod tests {
     fn the_backward_error_of_a_solve_is_rounding_and_of_a_wrong_answer_is_not() {
         let (k, m, c) = star();
         let z = stiffness(&k, &m, &c);
-        let ldl = SparseLdl::new(&z);
+        let mut ldl = SparseLdl::new(&z);
         let b: Vec<Complex<f64>> = (0..8).map(|i| Complex::new(1.0, i as f64)).collect();
         let mut x = b.clone();
-        let mut work = Vec::new();
-        assert!(ldl.solve(&z, 50.0, &mut x, &mut work));
-        assert!(ldl.backward_error(&z, 50.0, &x, &b) <= 1e-15);
+        assert!(ldl.solve(50.0, &mut x));
+        assert!(ldl.backward_error(50.0, &x, &b) <= 1e-15);
         x[3] *= 1.0 + 1e-9;
-        assert!(ldl.backward_error(&z, 50.0, &x, &b) > 1e-13);
+        assert!(ldl.backward_error(50.0, &x, &b) > 1e-13);
     }
 
     #[test]
     fn a_zero_pivot_declines() {
-        let (k, m, c) = star();
-        let z = stiffness(&k, &m, &c);
-        let ldl = SparseLdl::new(&z);
+        let (k, m, _) = star();
+        let c0 = DMatrix::zeros(8, 8);
+        let undamped = stiffness(&k, &m, &c0);
+        let mut ldl = SparseLdl::new(&undamped);
         // At ω² = k/m of the first eliminated row the first pivot vanishes.
         let v = ldl.order[0];
         let w = (k[(v, v)] / m[(v, v)]).sqrt();
         let mut x = vec![Complex::new(1.0, 0.0); 8];
-        let mut work = Vec::new();
-        let c0 = DMatrix::zeros(8, 8);
-        let undamped = stiffness(&k, &m, &c0);
-        assert!(!ldl.solve(&undamped, w, &mut x, &mut work));
+        assert!(!ldl.solve(w, &mut x));
     }
 }
