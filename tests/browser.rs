@@ -50,8 +50,8 @@ fn the_report_renders_in_chromium() {
         eprintln!("skipped: chromium is not installed");
         return;
     };
-    let base = std::env::temp_dir().join(format!("biovib-browser-{}", std::process::id()));
-    std::fs::create_dir_all(&base).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path();
     let out = base.join("report");
     cli::biovib_ok(&["report", "--out", out.to_str().unwrap()]);
     // A copy of the page with a check that reports every image's rendered size into the DOM.
@@ -108,5 +108,4 @@ fn the_report_renders_in_chromium() {
             .unwrap_or(false),
         "no screenshot"
     );
-    std::fs::remove_dir_all(&base).unwrap();
 }

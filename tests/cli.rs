@@ -372,9 +372,8 @@ fn simulate_csv_json_and_out() {
          elbow_rotation,elbow_rotation_dot,elbow_rotation_ddot"
     );
     assert_eq!(text.lines().count(), 12);
-    let dir = std::env::temp_dir().join(format!("biovib-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let file = dir.join("run.json");
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("run.json");
     let out = biovib(&[
         "simulate",
         "elbow-2dof",
@@ -397,8 +396,7 @@ fn simulate_csv_json_and_out() {
     assert_eq!(v["columns"]["theta1_dot"].as_array().unwrap().len(), 6);
     assert_eq!(v["method"], "rk4");
     // Nothing but the file is left in the directory.
-    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
-    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     expect_usage(
         &[
             "simulate",
@@ -589,12 +587,13 @@ fn out_of_range_requests_are_usage_errors() {
     );
 }
 
-fn temp_file(name: &str, contents: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("biovib-params-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
+/// A file `name` holding `contents` in a directory of its own, removed with the returned
+/// guard (also when the test fails).
+fn temp_file(name: &str, contents: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
     std::fs::write(&path, contents).unwrap();
-    path
+    (dir, path)
 }
 
 #[test]
@@ -604,7 +603,7 @@ fn params_round_trip_through_modes() {
     assert!(out.status.success());
     let template = String::from_utf8(out.stdout).unwrap();
     assert!(template.contains("# Element masses, kg."));
-    let file = temp_file("same.toml", &template);
+    let (_dir, file) = temp_file("same.toml", &template);
     let a = json(&["modes", "hand-arm-8dof", "--format", "json"]);
     let b = json(&[
         "modes",
@@ -618,7 +617,7 @@ fn params_round_trip_through_modes() {
     // Edited: stiffer upper-arm spring, higher frequencies; JSON works as well.
     let edited = template.replace("41220.0]", "82440.0]");
     assert_ne!(edited, template);
-    let file = temp_file("stiff.toml", &edited);
+    let (_dir, file) = temp_file("stiff.toml", &edited);
     let c = json(&[
         "modes",
         "hand-arm-8dof",
@@ -628,7 +627,7 @@ fn params_round_trip_through_modes() {
         file.to_str().unwrap(),
     ]);
     assert!(c["omega_rad_s"][0].as_f64().unwrap() > a["omega_rad_s"][0].as_f64().unwrap());
-    let file = temp_file("g.json", "{\n  \"g\": 0.0\n}\n");
+    let (_dir, file) = temp_file("g.json", "{\n  \"g\": 0.0\n}\n");
     let e = json(&[
         "equations",
         "elbow-2dof",
@@ -708,7 +707,7 @@ fn bad_parameter_files_name_the_field_and_line() {
         ),
     ];
     for (name, text, expected) in cases {
-        let file = temp_file(name, text);
+        let (_dir, file) = temp_file(name, text);
         let err = usage_error(&["modes", "elbow-2dof", "--params", file.to_str().unwrap()]);
         assert!(err.contains(expected), "{name}: {err}");
     }
@@ -717,7 +716,7 @@ fn bad_parameter_files_name_the_field_and_line() {
         ("bom.json", "\u{feff}{\"g\": 9.0}"),
         ("bom.toml", "\u{feff}g = 9.0\n"),
     ] {
-        let file = temp_file(name, text);
+        let (_dir, file) = temp_file(name, text);
         let v = json(&[
             "equations",
             "elbow-2dof",
@@ -732,7 +731,7 @@ fn bad_parameter_files_name_the_field_and_line() {
 
 #[test]
 fn params_apply_where_they_mean_something() {
-    let file = temp_file("elbow.toml", "g = 0.0\n");
+    let (_dir, file) = temp_file("elbow.toml", "g = 0.0\n");
     let f = file.to_str().unwrap();
     // `list` has no model: --params is not one of its arguments.
     expect_usage(&["list", "--params", f], "--params");
@@ -741,7 +740,7 @@ fn params_apply_where_they_mean_something() {
         &["report", "--params", f, "--models", "hand-arm-8dof"],
         "g: unknown parameter",
     );
-    let dir = std::env::temp_dir().join(format!("biovib-report-params-{}", std::process::id()));
+    let dir = tempfile::tempdir().unwrap();
     let out = biovib(&[
         "report",
         "--params",
@@ -749,14 +748,13 @@ fn params_apply_where_they_mean_something() {
         "--models",
         "elbow-2dof",
         "--out",
-        dir.to_str().unwrap(),
+        dir.path().join("report").to_str().unwrap(),
     ]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// The command line's own checks: every one a one-line usage error that names the flag.
@@ -874,7 +872,7 @@ fn hopeless_runs_fail_fast() {
         "1e302",
     ]);
     assert_eq!(out.status.code(), Some(2));
-    let params = temp_file("tiny.toml", "m = [1e-300, 1e-300, 1e-300, 1e-300]\n");
+    let (_dir, params) = temp_file("tiny.toml", "m = [1e-300, 1e-300, 1e-300, 1e-300]\n");
     let out = biovib(&[
         "modes",
         "body-4dof-iso",
@@ -887,9 +885,8 @@ fn hopeless_runs_fail_fast() {
 
 #[test]
 fn plots_are_written_as_svg() {
-    let dir = std::env::temp_dir().join(format!("biovib-plots-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
     let runs: [Vec<String>; 3] = [
         ["modes", "hand-arm-8dof", "--plot"]
             .iter()
@@ -940,25 +937,23 @@ fn plots_are_written_as_svg() {
             "{args:?}: {}",
             String::from_utf8_lossy(&out.stderr)
         );
-        let svg = std::fs::read_to_string(dir.join(file)).unwrap();
+        let svg = std::fs::read_to_string(dir.path().join(file)).unwrap();
         assert!(
             svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
             "{file}"
         );
         assert!(svg.contains(title), "{file}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
     expect_usage(
         &["modes", "elbow-2dof", "--plot", "modes.gif"],
         ".svg or .png",
     );
     // PNG as well.
-    let png = std::env::temp_dir().join(format!("biovib-plot-{}.png", std::process::id()));
+    let png = dir.path().join("modes.png");
     let out = biovib(&["modes", "elbow-2dof", "--plot", png.to_str().unwrap()]);
     assert!(out.status.success());
     let bytes = std::fs::read(&png).unwrap();
     assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n") && bytes.len() > 10_000);
-    std::fs::remove_file(&png).unwrap();
 }
 
 /// The rigid elbow through the command line: no modes, the constraints in the equations, the
@@ -1103,7 +1098,7 @@ fn exposure_of_a_measured_sine() {
             amp * (std::f64::consts::TAU * f * t).sin()
         ));
     }
-    let path = temp_file("sine.csv", &text);
+    let (_dir, path) = temp_file("sine.csv", &text);
     let p = path.to_str().unwrap();
     let v = json(&[
         "exposure",

@@ -15,8 +15,8 @@ fn report(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
 
 #[test]
 fn the_report_covers_every_model() {
-    let base = std::env::temp_dir().join(format!("biovib-report-{}", std::process::id()));
-    std::fs::create_dir_all(&base).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path();
     let out = base.join("report");
     let run = report(&out, &[]);
     assert!(
@@ -179,5 +179,4 @@ fn the_report_covers_every_model() {
         out.join("index.html").exists(),
         "a failed run keeps the old report"
     );
-    std::fs::remove_dir_all(&base).unwrap();
 }

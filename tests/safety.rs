@@ -13,12 +13,14 @@ fn biovib(args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
-/// A fresh directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("biovib-safety-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh directory for one test, removed with the returned guard (also when the test fails).
+fn scratch(name: &str) -> (tempfile::TempDir, PathBuf) {
+    let guard = tempfile::Builder::new()
+        .prefix(&format!("biovib-safety-{name}-"))
+        .tempdir()
+        .unwrap();
+    let dir = guard.path().to_path_buf();
+    (guard, dir)
 }
 
 fn s(p: &Path) -> &str {
@@ -51,7 +53,7 @@ const SMALL: [&str; 2] = ["--models", "hand-arm-3dof-suggs-mishoe"];
 
 #[test]
 fn report_replaces_only_reports_and_empty_directories() {
-    let dir = scratch("report");
+    let (_guard, dir) = scratch("report");
     // An unrelated directory with a file in it: refused, named, untouched.
     let thesis = dir.join("thesis");
     std::fs::create_dir(&thesis).unwrap();
@@ -123,7 +125,6 @@ fn report_replaces_only_reports_and_empty_directories() {
         "{:?}",
         entries(&dir)
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -144,7 +145,7 @@ const RUN: [&str; 6] = [
 
 #[test]
 fn out_keeps_permissions_follows_links_and_replaces_the_file() {
-    let dir = scratch("out");
+    let (_guard, dir) = scratch("out");
     let file = dir.join("run.csv");
     std::fs::write(&file, "old").unwrap();
     std::fs::set_permissions(&file, std::fs::Permissions::from_mode(0o600)).unwrap();
@@ -185,7 +186,6 @@ fn out_keeps_permissions_follows_links_and_replaces_the_file() {
         "{:?}",
         entries(&dir)
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A run long enough to be interrupted: the elbow (adaptive) for many output samples.
@@ -222,7 +222,7 @@ fn wait_for_temporary(dir: &Path) {
 
 #[test]
 fn interrupted_and_killed_runs_leave_nothing_behind() {
-    let dir = scratch("signals");
+    let (_guard, dir) = scratch("signals");
     let out = dir.join("old.csv");
     std::fs::write(&out, "keep me").unwrap();
     for signal in ["INT", "TERM"] {
@@ -250,7 +250,6 @@ fn interrupted_and_killed_runs_leave_nothing_behind() {
     args.extend(["--out", s(&out)]);
     assert!(biovib(&args).status.success());
     assert_eq!(entries(&dir), ["old.csv"]);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// CSV is written as it is computed: its first lines arrive while the run goes on, so memory
