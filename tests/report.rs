@@ -169,7 +169,7 @@ fn the_report_covers_every_model() {
     assert!(run.status.success());
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 2 * 5 + 2);
     assert_eq!(
-        std::fs::read_dir(&base).unwrap().count(),
+        std::fs::read_dir(base).unwrap().count(),
         1,
         "no temporary directories left"
     );
