@@ -138,11 +138,6 @@ opt-level = 3
 opt-level = 3
 [profile.release.build-override]
 opt-level = 3
-
-# The engine and the other dependencies a little optimised in debug builds (as in biovib's own
-# workspace, so that the two share them); this crate itself stays quick to build.
-[profile.dev.package."*"]
-opt-level = 1
 "#,
         biovib = biovib.display().to_string().replace('\\', "/")
     );
