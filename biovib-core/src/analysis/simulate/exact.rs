@@ -29,6 +29,7 @@ use super::{OutputTimes, SimulationError, Statistics};
 use crate::analysis::dynamic::{DynModel, DynState};
 use crate::analysis::eigenbasis::{Modal, balance};
 use crate::analysis::signals::Signal;
+use crate::lanes::{LANES, LaneKernel, run_widest};
 use crate::model::ModelError;
 
 type C64 = Complex<f64>;
@@ -244,21 +245,53 @@ pub(crate) fn integrate(
         }
         sink(t, &unscaled)
     };
-    Ok(run(
-        &balanced,
-        &modal,
-        &stepped_modes(&modal),
+    Ok(run_widest(Exact {
+        ss: &balanced,
+        modal: &modal,
+        modes: &stepped_modes(&modal),
         inputs,
-        &y0,
+        y0: &y0,
         times,
         progress,
-        &mut to_model,
-    ))
+        sink: &mut to_model,
+    }))
+}
+
+/// [`run`] compiled for the widest vector unit (see [`run_widest`]): the steps and the
+/// projection run in SIMD lanes of modes and of state rows.
+struct Exact<'a> {
+    ss: &'a StateSpace,
+    modal: &'a Modal,
+    modes: &'a [Stepped],
+    inputs: &'a [Signal],
+    y0: &'a [f64],
+    times: &'a OutputTimes,
+    progress: &'a mut dyn FnMut(f64),
+    sink: &'a mut dyn FnMut(f64, &[f64]) -> std::io::Result<()>,
+}
+
+impl LaneKernel for Exact<'_> {
+    type Output = Result<Statistics, SimulationError>;
+
+    #[inline(always)]
+    fn run(self) -> Self::Output {
+        run(
+            self.ss,
+            self.modal,
+            self.modes,
+            self.inputs,
+            self.y0,
+            self.times,
+            self.progress,
+            self.sink,
+        )
+    }
 }
 
 /// Steps the balanced system `ss` with eigenbasis `modal` through `modes` (from
 /// [`stepped_modes`], or every mode alone).
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn run(
     ss: &StateSpace,
     modal: &Modal,
@@ -329,7 +362,15 @@ fn run(
         f64::INFINITY
     };
 
-    let mut z: Vec<C64> = modes.iter().map(|m| m.fold(|r| z0[r])).collect();
+    // The stepped modes' state in parts (structure of arrays), so that a step runs in SIMD
+    // lanes of modes; padded to whole lanes with modes that stay zero (their decay and
+    // forcing are zero).
+    let padded = ns.div_ceil(LANES) * LANES;
+    let (mut z_re, mut z_im) = (vec![0.0; padded], vec![0.0; padded]);
+    for (i, m) in modes.iter().enumerate() {
+        let z = m.fold(|r| z0[r]);
+        (z_re[i], z_im[i]) = (z.re, z.im);
+    }
     let mut y = vec![0.0; n2];
     // y = Re(Σ v ζ) = Re V · Re ζ − Im V · Im ζ over the stepped modes' columns, V split once
     // into its parts (column-major, so that the inner loop runs down contiguous columns).
@@ -340,15 +381,16 @@ fn run(
             .collect()
     };
     let (v_re, v_im) = (part(|c| c.re), part(|c| c.im));
-    let emit = |z: &[C64], y: &mut [f64]| {
+    let emit = |z_re: &[f64], z_im: &[f64], y: &mut [f64]| {
         y.fill(0.0);
-        for ((zj, re), im) in z
+        for (((zr, zi), re), im) in z_re
             .iter()
+            .zip(z_im)
             .zip(v_re.chunks_exact(n2))
             .zip(v_im.chunks_exact(n2))
         {
             for ((yi, a), b) in y.iter_mut().zip(re).zip(im) {
-                *yi += a * zj.re - b * zj.im;
+                *yi += a * zr - b * zi;
             }
         }
     };
@@ -373,9 +415,10 @@ fn run(
     let mut cached_h: Option<f64> = None;
     // Per step length: e^{λh}, the kernels p!·h^{p+1}·φ_{p+1}(λh) of the powers s^p, each
     // harmonic's modal forcing times its integral over the step, and its phase's advance.
-    let mut decay = vec![zero; ns];
+    let (mut decay_re, mut decay_im) = (vec![0.0; padded], vec![0.0; padded]);
     let mut kernels = vec![[zero; 6]; ns];
-    let mut weights = vec![zero; ns * nh];
+    // Harmonic k's weight of mode i at k · padded + i, in parts.
+    let (mut weights_re, mut weights_im) = (vec![0.0; padded * nh], vec![0.0; padded * nh]);
     let mut advance = vec![zero; nh];
     let mut rotation = vec![zero; nh];
     let mut since_anchor = PHASE_ANCHOR;
@@ -405,7 +448,7 @@ fn run(
             if cached_h.is_none_or(|c| (c - h).abs() > ulps_of_t) {
                 for (i, &lam) in lambda.iter().enumerate() {
                     let ph = phis(lam * h);
-                    decay[i] = ph[0];
+                    (decay_re[i], decay_im[i]) = (ph[0].re, ph[0].im);
                     let mut hk = h;
                     for p in 0..6 {
                         // Over a very long step h^{p+1} alone may overflow: such a power's
@@ -414,8 +457,8 @@ fn run(
                         hk *= h;
                     }
                     for (k, hm) in harmonics.iter().enumerate() {
-                        weights[i * nh + k] =
-                            hm.forcing[i] * harmonic_integral(lam, C64::new(0.0, hm.omega), h);
+                        let w = hm.forcing[i] * harmonic_integral(lam, C64::new(0.0, hm.omega), h);
+                        (weights_re[k * padded + i], weights_im[k * padded + i]) = (w.re, w.im);
                     }
                 }
                 for (a, hm) in advance.iter_mut().zip(&harmonics) {
@@ -461,20 +504,54 @@ fn run(
                 }
                 since_anchor = 0;
             }
-            for (i, zi) in z.iter_mut().enumerate() {
-                let mut next = decay[i] * *zi;
-                if polynomial_forcing {
-                    // ∫₀ʰ e^{λ(h−s)} s^p ds = p! h^{p+1} φ_{p+1}(λh); absent powers skipped.
-                    for (c, kernel) in d[i].iter().zip(&kernels[i]) {
+            // ζ ← e^{λh} ζ + the step's forcing, the products written out as `Complex`'s
+            // (re = a.re b.re − a.im b.im, im = a.re b.im + a.im b.re) and each mode's sum in
+            // the same order as one mode at a time: the decay, the polynomial terms, the
+            // harmonics.
+            for (((zr, zi), dr), di) in z_re
+                .as_chunks_mut::<LANES>()
+                .0
+                .iter_mut()
+                .zip(z_im.as_chunks_mut::<LANES>().0.iter_mut())
+                .zip(decay_re.as_chunks::<LANES>().0)
+                .zip(decay_im.as_chunks::<LANES>().0)
+            {
+                // Whole lanes loaded and stored at once: no store can be taken to alias a
+                // later load, and the compiler keeps the lanes in one register.
+                let (re, im, dr, di) = (*zr, *zi, *dr, *di);
+                *zr = std::array::from_fn(|l| dr[l] * re[l] - di[l] * im[l]);
+                *zi = std::array::from_fn(|l| dr[l] * im[l] + di[l] * re[l]);
+            }
+            if polynomial_forcing {
+                // ∫₀ʰ e^{λ(h−s)} s^p ds = p! h^{p+1} φ_{p+1}(λh); absent powers skipped.
+                for (((zr, zi), d), kernels) in
+                    z_re.iter_mut().zip(z_im.iter_mut()).zip(&d).zip(&kernels)
+                {
+                    let mut next = C64::new(*zr, *zi);
+                    for (c, kernel) in d.iter().zip(kernels) {
                         if *c != zero {
                             next += *c * *kernel;
                         }
                     }
+                    (*zr, *zi) = (next.re, next.im);
                 }
-                for (w, r) in weights[i * nh..(i + 1) * nh].iter().zip(&rotation) {
-                    next += *w * *r;
+            }
+            for (k, r) in rotation.iter().enumerate() {
+                let rows = k * padded..(k + 1) * padded;
+                let (w_re, w_im) = (&weights_re[rows.clone()], &weights_im[rows]);
+                let (r_re, r_im) = (r.re, r.im);
+                for (((zr, zi), a), b) in z_re
+                    .as_chunks_mut::<LANES>()
+                    .0
+                    .iter_mut()
+                    .zip(z_im.as_chunks_mut::<LANES>().0.iter_mut())
+                    .zip(w_re.as_chunks::<LANES>().0)
+                    .zip(w_im.as_chunks::<LANES>().0)
+                {
+                    let (re, im, a, b) = (*zr, *zi, *a, *b);
+                    *zr = std::array::from_fn(|l| re[l] + (a[l] * r_re - b[l] * r_im));
+                    *zi = std::array::from_fn(|l| im[l] + (a[l] * r_im + b[l] * r_re));
                 }
-                *zi = next;
             }
             for (r, a) in rotation.iter_mut().zip(&advance) {
                 *r *= *a;
@@ -484,7 +561,7 @@ fn run(
             t = end;
         }
         t = target;
-        emit(&z, &mut y);
+        emit(&z_re, &z_im, &mut y);
         output(target, &y, sink)?;
         progress(target);
     }
