@@ -17,8 +17,9 @@ pub const LANES: usize = 4;
 #[cfg(feature = "numerics")]
 pub use simd::{Lanes, POLYNOMIAL_RANGE};
 
-/// A computation on [`Lanes`] that [`run_widest`] compiles for the widest vector unit the
-/// processor has. The generated batched equations implement it; `run` must be
+/// A computation that [`run_widest`] compiles for the widest vector unit the processor has: on
+/// [`Lanes`] (the generated batched equations), or loops over arrays the compiler vectorises
+/// (the frequency responses' real-mode sums, exact stepping). `run` must be
 /// `#[inline(always)]`, so that its body is compiled inside the wide context.
 pub trait LaneKernel {
     /// What the computation returns.
