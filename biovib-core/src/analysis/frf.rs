@@ -514,6 +514,26 @@ pub(super) fn real_term(
     )
 }
 
+/// One complex mode's term `N/d` at `w` (rad/s), `minus_w2 = −ω²`, as (re, im), and `|d|²`:
+/// `d = iω − λ_r`, `N` summed by even and odd powers of s = iω as for real modes (the one
+/// complex product is the one by iω, written out), and `N/d = N d̄ / |d|²`.
+#[inline(always)]
+fn complex_term(
+    l: Complex<f64>,
+    [a0, a1, a2, a3, a4]: [Complex<f64>; 5],
+    w: f64,
+    minus_w2: f64,
+) -> (f64, f64, f64) {
+    let c = |re: f64, im: f64| Complex::new(re, im);
+    // z · iω without a full complex product.
+    let times_iw = |z: Complex<f64>| c(-z.im * w, z.re * w);
+    let denominator = c(0.0, w) - l;
+    let size_squared = denominator.norm_sqr();
+    let numerator = a0 + (a2 + a4 * minus_w2) * minus_w2 + times_iw(a1 + a3 * minus_w2);
+    let term = numerator * denominator.conj() * (1.0 / size_squared);
+    (term.re, term.im, size_squared)
+}
+
 impl ModalTerms {
     /// The modal sum `direct + Σ_r N_r/d_r` at `w` (rad/s) and the terms' summed sizes
     /// (|re| + |im|, within √2 of the modulus). `None` when a denominator is zero.
@@ -522,28 +542,20 @@ impl ModalTerms {
         let minus_w2 = -w * w;
         let (mut value, mut size) = (direct, direct.l1_norm());
         let mut singular = false;
+        let mut add = |(re, im, size_squared): (f64, f64, f64)| {
+            singular |= size_squared == 0.0;
+            size += re.abs() + im.abs();
+            value += c(re, im);
+        };
         match self {
             ModalTerms::Real { poles, numerators } => {
                 for (&pole, &a) in poles.iter().zip(numerators) {
-                    let (re, im, size_squared) = real_term(pole, a, w, minus_w2);
-                    singular |= size_squared == 0.0;
-                    size += re.abs() + im.abs();
-                    value += c(re, im);
+                    add(real_term(pole, a, w, minus_w2));
                 }
             }
             ModalTerms::Complex { poles, numerators } => {
-                // z · iω without a full complex product.
-                let times_iw = |z: Complex<f64>| c(-z.im * w, z.re * w);
-                for (l, &[a0, a1, a2, a3, a4]) in poles.iter().zip(numerators) {
-                    let denominator = c(0.0, w) - l;
-                    let size_squared = denominator.norm_sqr();
-                    singular |= size_squared == 0.0;
-                    // Σ a_p (iω)^p by even and odd powers, as for real modes.
-                    let numerator =
-                        a0 + (a2 + a4 * minus_w2) * minus_w2 + times_iw(a1 + a3 * minus_w2);
-                    let term = numerator * denominator.conj() * (1.0 / size_squared);
-                    size += term.l1_norm();
-                    value += term;
+                for (&l, &a) in poles.iter().zip(numerators) {
+                    add(complex_term(l, a, w, minus_w2));
                 }
             }
         }
@@ -551,62 +563,67 @@ impl ModalTerms {
     }
 
     /// [`ModalTerms::at`]'s sum and size at every frequency `freq_hz` of a sweep, with the
-    /// response's direct part `direct` multiplying 1, s and s². Real modes in SIMD lanes of
-    /// frequencies (see [`RealSweep`]), complex modes one by one.
+    /// response's direct part `direct` multiplying 1, s and s², in SIMD lanes of frequencies
+    /// (see [`Sweep`]).
     fn sums(&self, direct: [f64; 3], freq_hz: &[f64]) -> Vec<Option<(Complex<f64>, f64)>> {
-        let direct_at = |w: f64| Complex::new(direct[0] - w * w * direct[2], w * direct[1]);
+        let mut sums = Vec::with_capacity(freq_hz.len());
         match self {
-            ModalTerms::Real { poles, numerators } => {
-                let mut sums = Vec::with_capacity(freq_hz.len());
-                run_widest(RealSweep {
-                    poles,
-                    numerators,
-                    direct,
-                    freq_hz,
-                    sums: &mut sums,
-                });
-                // A zero denominator (or an overflow) shows as a size that is not finite; the
-                // one-by-one sum tells which.
-                for (sum, &f) in sums.iter_mut().zip(freq_hz) {
-                    if sum.is_some_and(|(_, size)| !size.is_finite()) {
-                        let w = TAU * f;
-                        *sum = self.at(direct_at(w), w);
-                    }
-                }
-                sums
-            }
-            ModalTerms::Complex { .. } => freq_hz
-                .iter()
-                .map(|&f| {
-                    let w = TAU * f;
-                    self.at(direct_at(w), w)
-                })
-                .collect(),
+            ModalTerms::Real { poles, numerators } => run_widest(Sweep {
+                poles,
+                numerators,
+                term: real_term,
+                direct,
+                freq_hz,
+                sums: &mut sums,
+            }),
+            ModalTerms::Complex { poles, numerators } => run_widest(Sweep {
+                poles,
+                numerators,
+                term: complex_term,
+                direct,
+                freq_hz,
+                sums: &mut sums,
+            }),
         }
+        // A zero denominator (or an overflow) shows as a size that is not finite; the
+        // one-by-one sum tells which.
+        for (sum, &f) in sums.iter_mut().zip(freq_hz) {
+            if sum.is_some_and(|(_, size)| !size.is_finite()) {
+                let w = TAU * f;
+                *sum = self.at(
+                    Complex::new(direct[0] - w * w * direct[2], w * direct[1]),
+                    w,
+                );
+            }
+        }
+        sums
     }
 }
 
-/// Frequencies the real-mode sweep takes at once: its five arrays of them stay in the
-/// first-level cache.
+/// Frequencies the modal sweep takes at once: its five arrays of them stay in the first-level
+/// cache.
 const SWEEP_BLOCK: usize = 256;
 
-/// The real-mode sums `direct + Σ_r N_r/d_r` and the terms' summed sizes (|re| + |im|) at
-/// every frequency of a sweep, the same operations in the same order as
-/// [`ModalTerms::at`] and so the same values bit for bit. The modes are the outer loop
-/// and a block of frequencies the inner one: each frequency keeps its own sums, so the inner
-/// loop runs in SIMD lanes of frequencies without reordering any sum.
-struct RealSweep<'a> {
-    /// `(ω_r², c_r)` of each mode.
-    poles: &'a [(f64, f64)],
-    /// Each mode's numerator, coefficients of s⁰ … s⁴ (real for real modes).
-    numerators: &'a [[f64; 5]],
+/// The modal sums `direct + Σ_r N_r/d_r` and the terms' summed sizes (|re| + |im|) at every
+/// frequency of a sweep, each mode's term by `term` (its pole, its numerator, ω and −ω²):
+/// the same operations in the same order as [`ModalTerms::at`] and so the same values bit for
+/// bit. The modes are the outer loop and a block of frequencies the inner one: each frequency
+/// keeps its own sums, so the inner loop runs in SIMD lanes of frequencies without reordering
+/// any sum.
+struct Sweep<'a, P, A, T> {
+    /// Each mode's pole.
+    poles: &'a [P],
+    /// Each mode's numerator, coefficients of s⁰ … s⁴.
+    numerators: &'a [A],
+    /// A mode's term as (re, im, |d|²).
+    term: T,
     /// The response's direct part, multiplying 1, s and s².
     direct: [f64; 3],
     freq_hz: &'a [f64],
     sums: &'a mut Vec<Option<(Complex<f64>, f64)>>,
 }
 
-impl LaneKernel for RealSweep<'_> {
+impl<P: Copy, A: Copy, T: Fn(P, A, f64, f64) -> (f64, f64, f64)> LaneKernel for Sweep<'_, P, A, T> {
     type Output = ();
 
     #[inline(always)]
@@ -627,7 +644,7 @@ impl LaneKernel for RealSweep<'_> {
             }
             for (&pole, &a) in self.poles.iter().zip(self.numerators) {
                 for i in 0..n {
-                    let (t_re, t_im, _) = real_term(pole, a, w[i], minus_w2[i]);
+                    let (t_re, t_im, _) = (self.term)(pole, a, w[i], minus_w2[i]);
                     re[i] += t_re;
                     im[i] += t_im;
                     size[i] += t_re.abs() + t_im.abs();
@@ -1017,29 +1034,42 @@ mod tests {
     }
 
     #[test]
-    fn real_modes_in_lanes_give_the_one_by_one_sums_bit_for_bit() {
-        let lin = rayleigh_chain();
-        let n = lin.m.nrows();
-        let basis = ModalBasis::of(&lin, 0).unwrap();
+    fn modal_sums_in_lanes_are_the_one_by_one_sums_bit_for_bit() {
+        // Real modes (Rayleigh damping) and complex ones (the chain with a second damper
+        // between the last two masses alone, which couples the modes).
+        let real = rayleigh_chain();
+        let mut complex = rayleigh_chain();
+        complex.c[(3, 3)] += 40.0;
+        complex.c[(4, 4)] += 40.0;
+        complex.c[(3, 4)] -= 40.0;
+        complex.c[(4, 3)] -= 40.0;
         // Across two blocks of the sweep and a short last one.
         let f = sweep(0.5, 1.0e5, 2 * SWEEP_BLOCK + 37, true).unwrap();
         let bits =
             |(v, size): (Complex<f64>, f64)| (v.re.to_bits(), v.im.to_bits(), size.to_bits());
-        for r in (0..n)
-            .map(Response::Transmissibility)
-            .chain([Response::ApparentMass])
-        {
-            let (weights, d) = response_rows(&lin, 0, &r);
-            let modal = basis.terms(&weights);
-            assert!(matches!(modal, ModalTerms::Real { .. }));
-            let sums = modal.sums(d, &f);
-            assert_eq!(sums.len(), f.len());
-            for (sum, fi) in sums.iter().zip(&f) {
-                let w = TAU * fi;
-                let one = modal
-                    .at(Complex::new(d[0] - w * w * d[2], w * d[1]), w)
-                    .unwrap();
-                assert_eq!(sum.map(bits), Some(bits(one)), "{r:?} at {fi} Hz");
+        for (lin, kind) in [(&real, "real"), (&complex, "complex")] {
+            let n = lin.m.nrows();
+            let basis = ModalBasis::of(lin, 0).unwrap();
+            for r in (0..n)
+                .map(Response::Transmissibility)
+                .chain([Response::ApparentMass])
+            {
+                let (weights, d) = response_rows(lin, 0, &r);
+                let modal = basis.terms(&weights);
+                assert_eq!(
+                    matches!(modal, ModalTerms::Real { .. }),
+                    kind == "real",
+                    "{kind} modes"
+                );
+                let sums = modal.sums(d, &f);
+                assert_eq!(sums.len(), f.len());
+                for (sum, fi) in sums.iter().zip(&f) {
+                    let w = TAU * fi;
+                    let one = modal
+                        .at(Complex::new(d[0] - w * w * d[2], w * d[1]), w)
+                        .unwrap();
+                    assert_eq!(sum.map(bits), Some(bits(one)), "{kind}, {r:?} at {fi} Hz");
+                }
             }
         }
     }
