@@ -288,6 +288,31 @@ impl LaneKernel for Exact<'_> {
     }
 }
 
+/// A state in parts (`z_re`, `z_im`) beside a coefficient in parts (`a_re`, `a_im`), by whole
+/// lanes of [`LANES`] modes.
+#[inline(always)]
+fn in_lanes<'a>(
+    z_re: &'a mut [f64],
+    z_im: &'a mut [f64],
+    a_re: &'a [f64],
+    a_im: &'a [f64],
+) -> impl Iterator<
+    Item = (
+        &'a mut [f64; LANES],
+        &'a mut [f64; LANES],
+        &'a [f64; LANES],
+        &'a [f64; LANES],
+    ),
+> {
+    z_re.as_chunks_mut::<LANES>()
+        .0
+        .iter_mut()
+        .zip(z_im.as_chunks_mut::<LANES>().0.iter_mut())
+        .zip(a_re.as_chunks::<LANES>().0)
+        .zip(a_im.as_chunks::<LANES>().0)
+        .map(|(((zr, zi), a), b)| (zr, zi, a, b))
+}
+
 /// Steps the balanced system `ss` with eigenbasis `modal` through `modes` (from
 /// [`stepped_modes`], or every mode alone).
 #[allow(clippy::too_many_arguments)]
@@ -508,14 +533,7 @@ fn run(
             // (re = a.re b.re − a.im b.im, im = a.re b.im + a.im b.re) and each mode's sum in
             // the same order as one mode at a time: the decay, the polynomial terms, the
             // harmonics.
-            for (((zr, zi), dr), di) in z_re
-                .as_chunks_mut::<LANES>()
-                .0
-                .iter_mut()
-                .zip(z_im.as_chunks_mut::<LANES>().0.iter_mut())
-                .zip(decay_re.as_chunks::<LANES>().0)
-                .zip(decay_im.as_chunks::<LANES>().0)
-            {
+            for (zr, zi, dr, di) in in_lanes(&mut z_re, &mut z_im, &decay_re, &decay_im) {
                 // Whole lanes loaded and stored at once: no store can be taken to alias a
                 // later load, and the compiler keeps the lanes in one register.
                 let (re, im, dr, di) = (*zr, *zi, *dr, *di);
@@ -540,14 +558,7 @@ fn run(
                 let rows = k * padded..(k + 1) * padded;
                 let (w_re, w_im) = (&weights_re[rows.clone()], &weights_im[rows]);
                 let (r_re, r_im) = (r.re, r.im);
-                for (((zr, zi), a), b) in z_re
-                    .as_chunks_mut::<LANES>()
-                    .0
-                    .iter_mut()
-                    .zip(z_im.as_chunks_mut::<LANES>().0.iter_mut())
-                    .zip(w_re.as_chunks::<LANES>().0)
-                    .zip(w_im.as_chunks::<LANES>().0)
-                {
+                for (zr, zi, a, b) in in_lanes(&mut z_re, &mut z_im, w_re, w_im) {
                     let (re, im, a, b) = (*zr, *zi, *a, *b);
                     *zr = std::array::from_fn(|l| re[l] + (a[l] * r_re - b[l] * r_im));
                     *zi = std::array::from_fn(|l| im[l] + (a[l] * r_im + b[l] * r_re));
