@@ -5,7 +5,8 @@
 //! tightly toleranced integration of the nonlinear ones.
 
 use biovib_core::analysis::{
-    Method, Options, Signal, Sine, equilibrium, modal_analysis, simulate_dyn,
+    Method, Options, Samples, Signal, Sine, equilibrium, modal_analysis, simulate_dyn,
+    simulate_into,
 };
 use biovib_core::{DynModel, DynState};
 use nalgebra::{DMatrix, DVector};
@@ -354,4 +355,103 @@ fn small_strains_keep_their_digits() {
             );
         }
     }
+}
+
+/// Exact stepping hands each sample of a model without massless coordinates its accelerations
+/// and inputs from the modal solution, without evaluating the model. They are the model's
+/// own: M⁻¹ f at the sampled state, and the signals at the sample's time. Checked on every
+/// linear seed model and preset from a displaced state, driven by two sines (the harmonic
+/// path) and by sampled inputs on a constant offset (the polynomial path).
+#[test]
+fn exact_samples_carry_the_models_own_accelerations_and_inputs() {
+    let mut checked = 0;
+    for info in models::catalog().iter() {
+        for preset in &info.presets {
+            let model = info.build(preset).unwrap();
+            let model = model.as_ref();
+            let (n, nu) = (model.dof(), model.input_count());
+            if !model.structure().linear
+                || !model.massless().is_empty()
+                || model.constraint_count() > 0
+                || nu == 0
+            {
+                continue;
+            }
+            let f1 = modal_analysis(model).unwrap().undamped.freq_hz[0];
+            let sines = Signal::Sines(vec![
+                Sine {
+                    amplitude: 1e-3,
+                    frequency_hz: 1.3 * f1,
+                    phase_rad: 0.4,
+                },
+                Sine {
+                    amplitude: 5e-4,
+                    frequency_hz: 3.1 * f1,
+                    phase_rad: -1.0,
+                },
+            ]);
+            let t: Vec<f64> = (0..=60).map(|i| 0.02 * i as f64 / f1).collect();
+            let y = t
+                .iter()
+                .map(|t| 2e-4 + 1e-3 * (7.0 * f1 * t).sin())
+                .collect();
+            let sampled = Signal::Samples(Samples::new(t, y).unwrap());
+            for (kind, signal) in [("two sines", sines), ("sampled", sampled)] {
+                let what = format!("{} {preset}, {kind}", info.id);
+                let mut signals = vec![Signal::Zero; nu];
+                signals[0] = signal;
+                let mut q0 = vec![0.0; n];
+                q0[0] = 1e-3;
+                let options = Options {
+                    method: Method::Exact,
+                    t_end: 1.0 / f1,
+                    dt_out: 0.01 / f1,
+                    ..Options::default()
+                };
+                // Largest deviation and largest magnitude of q̈, and of each of u, u̇, ü.
+                let (mut worst, mut largest) = (0.0f64, 0.0f64);
+                let (mut input_worst, mut input_largest) = ([0.0f64; 3], [0.0f64; 3]);
+                let mut want = vec![0.0; n];
+                let summary = simulate_into(
+                    model,
+                    &signals,
+                    &q0,
+                    &vec![0.0; n],
+                    &options,
+                    &mut |_| {},
+                    &mut |s| {
+                        model.accelerations(s.state, &mut want).unwrap();
+                        for (got, want) in s.qdd.iter().zip(&want) {
+                            worst = worst.max((got - want).abs());
+                            largest = largest.max(want.abs());
+                        }
+                        for (k, sig) in signals.iter().enumerate() {
+                            let got = [s.state.u[k], s.state.ud[k], s.state.udd[k]];
+                            for (d, (g, w)) in got.iter().zip(sig.eval(s.t())).enumerate() {
+                                input_worst[d] = input_worst[d].max((g - w).abs());
+                                input_largest[d] = input_largest[d].max(w.abs());
+                            }
+                        }
+                        Ok(())
+                    },
+                )
+                .unwrap_or_else(|e| panic!("{what}: {e}"));
+                assert_eq!(summary.method, Method::Exact, "{what}");
+                let inputs = (0..3)
+                    .map(|d| input_worst[d] / input_largest[d])
+                    .fold(0.0, f64::max);
+                eprintln!("{what}: q̈ {:.1e}, inputs {inputs:.1e}", worst / largest);
+                // Measured: q̈ within 1.8e-13 (the Goel body, whose eigenbasis is the worst
+                // conditioned), the sines within 2.6e-15 (the phase's advance by products).
+                assert!(
+                    worst <= 1e-12 * largest,
+                    "{what}: q̈ off by {:.1e}",
+                    worst / largest
+                );
+                assert!(inputs <= 1e-14, "{what}: inputs off by {inputs:.1e}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 4, "{checked} runs checked");
 }

@@ -313,6 +313,30 @@ fn failures_are_typed_errors_with_a_time() {
         matches!(e, SimulationError::Diverged { t } if t > 0.0),
         "{e}"
     );
+    // Exact stepping of a linear model that grows without bound (negative damping: the
+    // amplitude e^{25 t}) reports where it overflows, about t = 28 s.
+    let model = oscillator::Model::new(oscillator::Params {
+        m: 1.0,
+        k: 1.0e4,
+        c: -50.0,
+    });
+    let e = simulate(
+        &model,
+        &[Signal::Zero],
+        [0.1],
+        [0.0],
+        &Options {
+            method: Method::Exact,
+            t_end: 100.0,
+            dt_out: 0.1,
+            ..Options::default()
+        },
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, SimulationError::Diverged { t } if (25.0..30.0).contains(&t)),
+        "{e}"
+    );
     // Bad settings.
     assert!(
         simulate(

@@ -15,6 +15,11 @@
 //! A real A has its complex eigenvalues in conjugate pairs; each pair is stepped as one
 //! coordinate (see [`Stepped`]), which halves the work per step and per output.
 //!
+//! An output projects the modes' state onto the model's state, `x = D Re(V ζ)` (see
+//! [`Projection`]); for a form `x = [q; q̇]` it projects `ζ̇ = λ ζ + F(t)` the same way onto q̈
+//! and takes the sines' values from their phases (see [`Rates`]), so that no output evaluates
+//! the model or a sine.
+//!
 //! Sines are harmonic, so a sine-driven run is exact to rounding at any step. Sampled inputs
 //! (a natural cubic spline) are cubic between their samples: steps end at the samples and the
 //! quintic Hermite interpolant of u, u̇, ü at a step's ends reproduces the cubic exactly. Sweeps
@@ -25,7 +30,7 @@ use std::f64::consts::TAU;
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::{OutputTimes, SimulationError, Statistics};
+use super::{Known, OutputTimes, Point, SimulationError, Statistics};
 use crate::analysis::dynamic::{DynModel, DynState};
 use crate::analysis::eigenbasis::{Modal, balance};
 use crate::analysis::signals::Signal;
@@ -88,6 +93,9 @@ struct Harmonic {
     omega: f64,
     /// Forcing of each stepped mode per unit of `e^{iωt}`.
     forcing: Vec<C64>,
+    /// The input whose sine this is, with its complex amplitude û (`u = Re(û e^{iωt})`);
+    /// `None` for the conjugate half.
+    input: Option<(usize, C64)>,
 }
 
 /// A mode as it is stepped. A real state matrix has its complex eigenvalues in conjugate
@@ -207,12 +215,15 @@ pub(crate) enum NotExact {
 }
 
 /// Steps a linear model exactly through the output times, passing each sample to `sink`.
+///
+/// A model without massless coordinates gets its accelerations and inputs with each sample,
+/// from the modal solution itself (see [`Known`]), so that no output evaluates the model.
 pub(crate) fn integrate(
     sys: &super::FirstOrder<'_>,
     y0: &[f64],
     times: &OutputTimes,
     progress: &mut dyn FnMut(f64),
-    sink: &mut dyn FnMut(f64, &[f64]) -> std::io::Result<()>,
+    sink: &mut dyn FnMut(&Point<'_>) -> std::io::Result<()>,
 ) -> Result<Result<Statistics, SimulationError>, NotExact> {
     let (model, inputs) = (sys.model(), sys.inputs());
     let ss = StateSpace::of(model).map_err(NotExact::Model)?;
@@ -226,48 +237,52 @@ pub(crate) fn integrate(
         return Ok(Err(SimulationError::NonFiniteLinearisation));
     }
     // Work in balanced coordinates x̃ = D⁻¹ x (see `balance`).
-    let (a, d) = balance(&ss.a);
+    let (a, scale) = balance(&ss.a);
     let scale_rows = |m: &mut DMatrix<f64>| {
-        for (i, di) in d.iter().enumerate() {
+        for (i, di) in scale.iter().enumerate() {
             m.row_mut(i).scale_mut(1.0 / di);
         }
     };
     let mut g = ss.g.clone();
     scale_rows(&mut g);
-    let g0 = DVector::from_iterator(d.len(), ss.g0.iter().zip(&d).map(|(v, di)| v / di));
+    let g0 = DVector::from_iterator(scale.len(), ss.g0.iter().zip(&scale).map(|(v, di)| v / di));
     let balanced = StateSpace { a, g, g0 };
     let modal = Modal::new(&balanced.a, MAX_CONDITION).ok_or(NotExact::Defective)?;
-    let y0: Vec<f64> = y0.iter().zip(&d).map(|(v, di)| v / di).collect();
-    let mut unscaled = vec![0.0; d.len()];
-    let mut to_model = |t: f64, y: &[f64]| {
-        for ((u, v), di) in unscaled.iter_mut().zip(y).zip(&d) {
-            *u = v * di;
-        }
-        sink(t, &unscaled)
-    };
+    let rates_from = (sys.shape() == super::first_order::Shape::Plain).then_some(sys.dof());
     Ok(run_widest(Exact {
         ss: &balanced,
         modal: &modal,
         modes: &stepped_modes(&modal),
+        scale: &scale,
+        rates_from,
         inputs,
-        y0: &y0,
+        y0,
         times,
         progress,
-        sink: &mut to_model,
+        sink,
     }))
 }
 
 /// [`run`] compiled for the widest vector unit (see [`run_widest`]): the steps and the
 /// projection run in SIMD lanes of modes and of state rows.
 struct Exact<'a> {
+    /// The balanced system `D⁻¹ A D`, `D⁻¹ G`, `D⁻¹ g₀`.
     ss: &'a StateSpace,
+    /// Its eigenbasis.
     modal: &'a Modal,
+    /// The modes to step (from [`stepped_modes`], or every mode alone).
     modes: &'a [Stepped],
+    /// The balancing `D` (powers of two): the model's state is `D` times the balanced one.
+    scale: &'a [f64],
+    /// With `Some(n)`, each output carries ẏ's rows from `n` on (q̈ of a form `[q; q̇]`)
+    /// and the inputs at its time.
+    rates_from: Option<usize>,
     inputs: &'a [Signal],
+    /// The initial state, in the model's coordinates.
     y0: &'a [f64],
     times: &'a OutputTimes,
     progress: &'a mut dyn FnMut(f64),
-    sink: &'a mut dyn FnMut(f64, &[f64]) -> std::io::Result<()>,
+    sink: &'a mut dyn FnMut(&Point<'_>) -> std::io::Result<()>,
 }
 
 impl LaneKernel for Exact<'_> {
@@ -275,64 +290,228 @@ impl LaneKernel for Exact<'_> {
 
     #[inline(always)]
     fn run(self) -> Self::Output {
-        run(
-            self.ss,
-            self.modal,
-            self.modes,
-            self.inputs,
-            self.y0,
-            self.times,
-            self.progress,
-            self.sink,
-        )
+        run(self)
     }
 }
 
-/// A state in parts (`z_re`, `z_im`) beside a coefficient in parts (`a_re`, `a_im`), by whole
-/// lanes of [`LANES`] modes.
-#[inline(always)]
-fn in_lanes<'a>(
-    z_re: &'a mut [f64],
-    z_im: &'a mut [f64],
-    a_re: &'a [f64],
-    a_im: &'a [f64],
-) -> impl Iterator<
-    Item = (
-        &'a mut [f64; LANES],
-        &'a mut [f64; LANES],
-        &'a [f64; LANES],
-        &'a [f64; LANES],
-    ),
-> {
-    z_re.as_chunks_mut::<LANES>()
-        .0
-        .iter_mut()
-        .zip(z_im.as_chunks_mut::<LANES>().0.iter_mut())
-        .zip(a_re.as_chunks::<LANES>().0)
-        .zip(a_im.as_chunks::<LANES>().0)
-        .map(|(((zr, zi), a), b)| (zr, zi, a, b))
+/// [`LANES`] complex numbers in parts, the unit a step works on: one value per stepped mode,
+/// whole lanes loaded and stored at once. Each array of them is one pointer, so that the
+/// compiler has no overlap of separate real and imaginary arrays to rule out at run time
+/// (checking every pair of them cost more than a step of the 8-DOF model).
+#[derive(Clone, Copy, Default)]
+struct ComplexLanes {
+    re: [f64; LANES],
+    im: [f64; LANES],
 }
 
-/// Steps the balanced system `ss` with eigenbasis `modal` through `modes` (from
-/// [`stepped_modes`], or every mode alone).
-#[allow(clippy::too_many_arguments)]
+impl ComplexLanes {
+    /// Values padded with zeros to whole lanes.
+    fn of(values: &[C64]) -> Vec<ComplexLanes> {
+        let mut lanes = vec![ComplexLanes::default(); values.len().div_ceil(LANES)];
+        for (i, v) in values.iter().enumerate() {
+            lanes[i / LANES].set(i % LANES, *v);
+        }
+        lanes
+    }
+
+    fn get(&self, l: usize) -> C64 {
+        C64::new(self.re[l], self.im[l])
+    }
+
+    fn set(&mut self, l: usize, v: C64) {
+        (self.re[l], self.im[l]) = (v.re, v.im);
+    }
+
+    /// `self · z` lane by lane, written out as `Complex`'s product.
+    #[inline(always)]
+    fn times(self, z: ComplexLanes) -> ComplexLanes {
+        ComplexLanes {
+            re: std::array::from_fn(|l| self.re[l] * z.re[l] - self.im[l] * z.im[l]),
+            im: std::array::from_fn(|l| self.re[l] * z.im[l] + self.im[l] * z.re[l]),
+        }
+    }
+
+    /// `self + w · r` lane by lane, for one `r`.
+    #[inline(always)]
+    fn plus_scaled(self, w: ComplexLanes, r: C64) -> ComplexLanes {
+        ComplexLanes {
+            re: std::array::from_fn(|l| self.re[l] + (w.re[l] * r.re - w.im[l] * r.im)),
+            im: std::array::from_fn(|l| self.im[l] + (w.re[l] * r.im + w.im[l] * r.re)),
+        }
+    }
+
+    /// `self + w` lane by lane.
+    #[inline(always)]
+    fn plus(self, w: ComplexLanes) -> ComplexLanes {
+        ComplexLanes {
+            re: std::array::from_fn(|l| self.re[l] + w.re[l]),
+            im: std::array::from_fn(|l| self.im[l] + w.im[l]),
+        }
+    }
+}
+
+/// `y = D Re(Σᵢ vᵢ ζᵢ) = Σᵢ D Re vᵢ · Re ζᵢ − D Im vᵢ · Im ζᵢ` for some rows of the state,
+/// over the stepped modes' columns of V. `D V` is split once into its parts (D holds powers of
+/// two: exact) and held by whole lanes of rows, chunk c of mode i at `c · modes + i` (the
+/// modes padded to whole lanes with zero columns): each chunk of y sums its modes in one
+/// register, from contiguous memory, in the modes' order.
+struct Projection {
+    re: Vec<[f64; LANES]>,
+    im: Vec<[f64; LANES]>,
+    /// Number of columns (the stepped modes, padded).
+    modes: usize,
+    /// Number of rows (the last chunk is padded with zeros).
+    rows: usize,
+    out: Vec<[f64; LANES]>,
+}
+
+impl Projection {
+    fn new(modal: &Modal, modes: &[Stepped], scale: &[f64], rows: std::ops::Range<usize>) -> Self {
+        let chunks = rows.len().div_ceil(LANES);
+        let padded = modes.len().div_ceil(LANES) * LANES;
+        let mut re = vec![[0.0; LANES]; chunks * padded];
+        let mut im = re.clone();
+        for (j, r) in rows.clone().enumerate() {
+            for (i, m) in modes.iter().enumerate() {
+                let v = modal.v[(r, m.column)] * scale[r];
+                let (c, l) = (j / LANES * padded + i, j % LANES);
+                (re[c][l], im[c][l]) = (v.re, v.im);
+            }
+        }
+        Projection {
+            re,
+            im,
+            modes: padded,
+            rows: rows.len(),
+            out: vec![[0.0; LANES]; chunks],
+        }
+    }
+
+    /// The rows at the modes' state `ζ`, `None` if any is not finite.
+    #[inline(always)]
+    fn at(&mut self, z: &[ComplexLanes]) -> Option<&[f64]> {
+        let ns = self.modes;
+        // 0 · y is zero for every finite y and NaN otherwise: summed on whole lanes, one
+        // test per projection instead of one per row (the padding rows are zero).
+        let mut finite = [0.0; LANES];
+        for ((y, re), im) in self
+            .out
+            .iter_mut()
+            .zip(self.re.chunks_exact(ns))
+            .zip(self.im.chunks_exact(ns))
+        {
+            let mut sum = [0.0; LANES];
+            for ((re, im), z) in re.chunks_exact(LANES).zip(im.chunks_exact(LANES)).zip(z) {
+                for m in 0..LANES {
+                    let (a, b, zr, zi) = (re[m], im[m], z.re[m], z.im[m]);
+                    sum = std::array::from_fn(|l| sum[l] + (a[l] * zr - b[l] * zi));
+                }
+            }
+            *y = sum;
+            finite = std::array::from_fn(|l| finite[l] + sum[l] * 0.0);
+        }
+        finite
+            .iter()
+            .all(|v| *v == 0.0)
+            .then(|| &self.out.as_flattened()[..self.rows])
+    }
+}
+
+/// What each output's rates need, by whole lanes of modes like the modes' state: the rows of
+/// `D V` the rates are taken from, the eigenvalues and the harmonics' forcing.
+struct Rates {
+    /// The rates' rows of `D V`.
+    projection: Projection,
+    lambda: Vec<ComplexLanes>,
+    /// The constant load's modal forcing.
+    load: Vec<ComplexLanes>,
+    /// Harmonic k's forcing, lanes `k · chunks ..`.
+    forcing: Vec<ComplexLanes>,
+    /// ζ̇ of each stepped mode.
+    zd: Vec<ComplexLanes>,
+    /// `[u, u̇, ü]` of each input.
+    inputs: Vec<[f64; 3]>,
+}
+
+impl Rates {
+    /// The inputs at `t` and `ζ̇ = λ ζ + F(t)` (whose projection is the rates), `F` the modal
+    /// forcing at `t`: the constant load, the polynomial inputs' and each harmonic's at its
+    /// phase `rotation`. A sine's value comes from its phase too (`Re(û e^{iωt})`, within the
+    /// phase's ≤ 64 ulps of `Signal::eval`), so that no sine is evaluated per output.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn at(
+        &mut self,
+        t: f64,
+        z: &[ComplexLanes],
+        h_modal: &DMatrix<C64>,
+        polynomial: &[usize],
+        inputs: &[Signal],
+        harmonics: &[Harmonic],
+        rotation: &[C64],
+    ) {
+        for (w, sig) in self.inputs.iter_mut().zip(inputs) {
+            *w = match sig {
+                Signal::Sines(_) => [0.0; 3],
+                other => other.eval(t),
+            };
+        }
+        // In the terms' order, as `Signal::eval` sums them.
+        for (hm, r) in harmonics.iter().zip(rotation) {
+            if let Some((k, uhat)) = hm.input {
+                let (u, w) = (uhat * r, hm.omega);
+                let sum = &mut self.inputs[k];
+                *sum = [sum[0] + u.re, sum[1] - w * u.im, sum[2] - w * w * u.re];
+            }
+        }
+        // F: the constant load, the polynomial inputs (one mode at a time: rare), then λζ
+        // and the harmonics on whole lanes of modes.
+        let nu = inputs.len();
+        self.zd.copy_from_slice(&self.load);
+        for &k in polynomial {
+            let [u, ud, udd] = self.inputs[k];
+            for i in 0..h_modal.nrows() {
+                let f = h_modal[(i, k)] * u
+                    + h_modal[(i, nu + k)] * ud
+                    + h_modal[(i, 2 * nu + k)] * udd;
+                let lane = &mut self.zd[i / LANES];
+                lane.set(i % LANES, lane.get(i % LANES) + f);
+            }
+        }
+        for ((zd, lambda), z) in self.zd.iter_mut().zip(&self.lambda).zip(z) {
+            *zd = lambda.times(*z).plus(*zd);
+        }
+        let chunks = self.zd.len();
+        for (forcing, r) in self.forcing.chunks_exact(chunks).zip(rotation) {
+            for (zd, f) in self.zd.iter_mut().zip(forcing) {
+                *zd = zd.plus_scaled(*f, *r);
+            }
+        }
+    }
+}
+
+/// Steps the balanced system through the stepped modes, see [`Exact`].
 #[inline(always)]
-fn run(
-    ss: &StateSpace,
-    modal: &Modal,
-    modes: &[Stepped],
-    inputs: &[Signal],
-    y0: &[f64],
-    times: &OutputTimes,
-    progress: &mut dyn FnMut(f64),
-    sink: &mut dyn FnMut(f64, &[f64]) -> std::io::Result<()>,
-) -> Result<Statistics, SimulationError> {
+fn run(e: Exact<'_>) -> Result<Statistics, SimulationError> {
+    let Exact {
+        ss,
+        modal,
+        modes,
+        scale,
+        rates_from,
+        inputs,
+        y0,
+        times,
+        progress,
+        sink,
+    } = e;
     let n2 = ss.a.nrows();
     let nu = inputs.len();
     let to_c = |m: &DMatrix<f64>| m.map(|x| C64::new(x, 0.0));
     let h_full = &modal.v_inv * to_c(&ss.g);
     let h0_full = &modal.v_inv * ss.g0.map(|x| C64::new(x, 0.0));
-    let z0 = &modal.v_inv * DVector::from_iterator(n2, y0.iter().map(|&x| C64::new(x, 0.0)));
+    let z0 = &modal.v_inv
+        * DVector::from_iterator(n2, y0.iter().zip(scale).map(|(&x, d)| C64::new(x / d, 0.0)));
     let ns = modes.len();
     let paired = modes.iter().any(|m| m.partner.is_some());
     let h_modal = DMatrix::from_fn(ns, 3 * nu, |i, c| modes[i].fold(|r| h_full[(r, c)]));
@@ -359,13 +538,21 @@ fn run(
                             .sum::<C64>()
                     };
                     let forcing = modes.iter().map(|m| of_row(m.column)).collect();
-                    harmonics.push(Harmonic { omega: w, forcing });
+                    harmonics.push(Harmonic {
+                        omega: w,
+                        forcing,
+                        input: Some((k, uhat)),
+                    });
                     if paired {
                         let forcing = modes
                             .iter()
                             .map(|m| m.partner.map_or(C64::new(0.0, 0.0), |p| of_row(p).conj()))
                             .collect();
-                        harmonics.push(Harmonic { omega: -w, forcing });
+                        harmonics.push(Harmonic {
+                            omega: -w,
+                            forcing,
+                            input: None,
+                        });
                     }
                 }
             }
@@ -387,48 +574,36 @@ fn run(
         f64::INFINITY
     };
 
-    // The stepped modes' state in parts (structure of arrays), so that a step runs in SIMD
-    // lanes of modes; padded to whole lanes with modes that stay zero (their decay and
-    // forcing are zero).
-    let padded = ns.div_ceil(LANES) * LANES;
-    let (mut z_re, mut z_im) = (vec![0.0; padded], vec![0.0; padded]);
-    for (i, m) in modes.iter().enumerate() {
-        let z = m.fold(|r| z0[r]);
-        (z_re[i], z_im[i]) = (z.re, z.im);
-    }
-    let mut y = vec![0.0; n2];
-    // y = Re(Σ v ζ) = Re V · Re ζ − Im V · Im ζ over the stepped modes' columns, V split once
-    // into its parts (column-major, so that the inner loop runs down contiguous columns).
-    let part = |of: fn(&C64) -> f64| -> Vec<f64> {
-        modes
+    // The stepped modes' state by whole lanes of modes, so that a step runs in SIMD lanes;
+    // padded with modes that stay zero (their decay and forcing are zero).
+    let folded: Vec<C64> = modes.iter().map(|m| m.fold(|r| z0[r])).collect();
+    let mut z = ComplexLanes::of(&folded);
+    let chunks = z.len();
+    // y = D Re(Σ v ζ), and the rates' rows the same way.
+    let mut state = Projection::new(modal, modes, scale, 0..n2);
+    let mut rates = rates_from.map(|n| Rates {
+        projection: Projection::new(modal, modes, scale, n..n2),
+        lambda: ComplexLanes::of(&lambda),
+        load: ComplexLanes::of(&h0),
+        forcing: harmonics
             .iter()
-            .flat_map(|m| modal.v.column(m.column).iter().map(of).collect::<Vec<_>>())
-            .collect()
-    };
-    let (v_re, v_im) = (part(|c| c.re), part(|c| c.im));
-    let emit = |z_re: &[f64], z_im: &[f64], y: &mut [f64]| {
-        y.fill(0.0);
-        for (((zr, zi), re), im) in z_re
-            .iter()
-            .zip(z_im)
-            .zip(v_re.chunks_exact(n2))
-            .zip(v_im.chunks_exact(n2))
-        {
-            for ((yi, a), b) in y.iter_mut().zip(re).zip(im) {
-                *yi += a * zr - b * zi;
-            }
-        }
-    };
-    let output = |t: f64, y: &[f64], sink: &mut dyn FnMut(f64, &[f64]) -> std::io::Result<()>| {
-        if y.iter().any(|v| !v.is_finite()) {
-            return Err(SimulationError::Diverged { t });
-        }
-        sink(t, y).map_err(|e| SimulationError::Output {
+            .flat_map(|hm| ComplexLanes::of(&hm.forcing))
+            .collect(),
+        zd: vec![ComplexLanes::default(); chunks],
+        inputs: vec![[0.0; 3]; nu],
+    });
+    let output = |point: &Point<'_>, sink: &mut dyn FnMut(&Point<'_>) -> std::io::Result<()>| {
+        sink(point).map_err(|e| SimulationError::Output {
             message: e.to_string(),
         })
     };
     // The first sample is the initial state itself (not its modal round trip).
-    output(times.get(0), y0, sink)?;
+    let first = Point {
+        t: times.get(0),
+        y: y0,
+        known: None,
+    };
+    output(&first, sink)?;
 
     let mut steps = 0usize;
     let mut next_knot = 0usize;
@@ -440,10 +615,10 @@ fn run(
     let mut cached_h: Option<f64> = None;
     // Per step length: e^{λh}, the kernels p!·h^{p+1}·φ_{p+1}(λh) of the powers s^p, each
     // harmonic's modal forcing times its integral over the step, and its phase's advance.
-    let (mut decay_re, mut decay_im) = (vec![0.0; padded], vec![0.0; padded]);
+    let mut decay = vec![ComplexLanes::default(); chunks];
     let mut kernels = vec![[zero; 6]; ns];
-    // Harmonic k's weight of mode i at k · padded + i, in parts.
-    let (mut weights_re, mut weights_im) = (vec![0.0; padded * nh], vec![0.0; padded * nh]);
+    // Harmonic k's weights, lanes `k · chunks ..`.
+    let mut weights = vec![ComplexLanes::default(); chunks * nh];
     let mut advance = vec![zero; nh];
     let mut rotation = vec![zero; nh];
     let mut since_anchor = PHASE_ANCHOR;
@@ -473,7 +648,7 @@ fn run(
             if cached_h.is_none_or(|c| (c - h).abs() > ulps_of_t) {
                 for (i, &lam) in lambda.iter().enumerate() {
                     let ph = phis(lam * h);
-                    (decay_re[i], decay_im[i]) = (ph[0].re, ph[0].im);
+                    decay[i / LANES].set(i % LANES, ph[0]);
                     let mut hk = h;
                     for p in 0..6 {
                         // Over a very long step h^{p+1} alone may overflow: such a power's
@@ -483,7 +658,7 @@ fn run(
                     }
                     for (k, hm) in harmonics.iter().enumerate() {
                         let w = hm.forcing[i] * harmonic_integral(lam, C64::new(0.0, hm.omega), h);
-                        (weights_re[k * padded + i], weights_im[k * padded + i]) = (w.re, w.im);
+                        weights[k * chunks + i / LANES].set(i % LANES, w);
                     }
                 }
                 for (a, hm) in advance.iter_mut().zip(&harmonics) {
@@ -533,35 +708,25 @@ fn run(
             // (re = a.re b.re − a.im b.im, im = a.re b.im + a.im b.re) and each mode's sum in
             // the same order as one mode at a time: the decay, the polynomial terms, the
             // harmonics.
-            for (zr, zi, dr, di) in in_lanes(&mut z_re, &mut z_im, &decay_re, &decay_im) {
-                // Whole lanes loaded and stored at once: no store can be taken to alias a
-                // later load, and the compiler keeps the lanes in one register.
-                let (re, im, dr, di) = (*zr, *zi, *dr, *di);
-                *zr = std::array::from_fn(|l| dr[l] * re[l] - di[l] * im[l]);
-                *zi = std::array::from_fn(|l| dr[l] * im[l] + di[l] * re[l]);
+            for (z, decay) in z.iter_mut().zip(&decay) {
+                *z = decay.times(*z);
             }
             if polynomial_forcing {
                 // ∫₀ʰ e^{λ(h−s)} s^p ds = p! h^{p+1} φ_{p+1}(λh); absent powers skipped.
-                for (((zr, zi), d), kernels) in
-                    z_re.iter_mut().zip(z_im.iter_mut()).zip(&d).zip(&kernels)
-                {
-                    let mut next = C64::new(*zr, *zi);
+                for (i, (d, kernels)) in d.iter().zip(&kernels).enumerate() {
+                    let (lane, l) = (&mut z[i / LANES], i % LANES);
+                    let mut next = lane.get(l);
                     for (c, kernel) in d.iter().zip(kernels) {
                         if *c != zero {
                             next += *c * *kernel;
                         }
                     }
-                    (*zr, *zi) = (next.re, next.im);
+                    lane.set(l, next);
                 }
             }
-            for (k, r) in rotation.iter().enumerate() {
-                let rows = k * padded..(k + 1) * padded;
-                let (w_re, w_im) = (&weights_re[rows.clone()], &weights_im[rows]);
-                let (r_re, r_im) = (r.re, r.im);
-                for (zr, zi, a, b) in in_lanes(&mut z_re, &mut z_im, w_re, w_im) {
-                    let (re, im, a, b) = (*zr, *zi, *a, *b);
-                    *zr = std::array::from_fn(|l| re[l] + (a[l] * r_re - b[l] * r_im));
-                    *zi = std::array::from_fn(|l| im[l] + (a[l] * r_im + b[l] * r_re));
+            for (weights, r) in weights.chunks_exact(chunks).zip(&rotation) {
+                for (z, w) in z.iter_mut().zip(weights) {
+                    *z = z.plus_scaled(*w, *r);
                 }
             }
             for (r, a) in rotation.iter_mut().zip(&advance) {
@@ -572,8 +737,35 @@ fn run(
             t = end;
         }
         t = target;
-        emit(&z_re, &z_im, &mut y);
-        output(target, &y, sink)?;
+        let known = match &mut rates {
+            Some(r) => {
+                r.at(
+                    target,
+                    &z,
+                    &h_modal,
+                    &polynomial,
+                    inputs,
+                    &harmonics,
+                    &rotation,
+                );
+                Some(Known {
+                    qdd: r
+                        .projection
+                        .at(&r.zd)
+                        .ok_or(SimulationError::Diverged { t: target })?,
+                    inputs: &r.inputs,
+                })
+            }
+            None => None,
+        };
+        let point = Point {
+            t: target,
+            y: state
+                .at(&z)
+                .ok_or(SimulationError::Diverged { t: target })?,
+            known,
+        };
+        output(&point, sink)?;
         progress(target);
     }
     Ok(Statistics {
@@ -700,19 +892,22 @@ mod tests {
         let y0 = [0.01, -0.02, 0.005, 0.1, 0.0, -0.05];
         let record = |modes: &[Stepped]| {
             let mut out = Vec::new();
-            run(
-                &ss,
-                &modal,
+            run(Exact {
+                ss: &ss,
+                modal: &modal,
                 modes,
-                &inputs,
-                &y0,
-                &times,
-                &mut |_| {},
-                &mut |_, y| {
-                    out.extend_from_slice(y);
+                scale: &[1.0; 6],
+                rates_from: Some(3),
+                inputs: &inputs,
+                y0: &y0,
+                times: &times,
+                progress: &mut |_| {},
+                sink: &mut |p| {
+                    out.extend_from_slice(p.y);
+                    out.extend(p.known.iter().flat_map(|k| k.qdd));
                     Ok(())
                 },
-            )
+            })
             .unwrap();
             out
         };
@@ -723,7 +918,7 @@ mod tests {
             .zip(&y)
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
         assert!(worst <= 1e-14 * scale, "{worst:e} of {scale:e}");
-        assert!(x.len() == 6 * times.len() && scale > 0.01);
+        assert!(x.len() == 9 * times.len() - 3 && scale > 0.01);
     }
 
     #[test]

@@ -234,7 +234,9 @@ pub enum SimulationError {
 pub struct Sample<'a> {
     /// The state: time, coordinates, velocities and the inputs with their derivatives.
     pub state: &'a crate::analysis::DynState,
-    /// Accelerations q̈ of the full equations.
+    /// Accelerations q̈ of the full equations. Exact stepping of a model without massless
+    /// coordinates takes them, and the inputs, from its modal solution rather than from the
+    /// model (the same to rounding: within 2e-13 of the largest on the seed's linear models).
     pub qdd: &'a [f64],
     /// Multipliers λ of the constraints (empty without constraints).
     pub multipliers: &'a [f64],
@@ -592,15 +594,20 @@ pub fn simulate_into(
     let mut qdd = vec![0.0; n];
     let mut residual =
         crate::model::ConstraintValues::zeros(model.constraint_count(), n, inputs.len());
-    let mut emit = |t: f64, y: &[f64]| -> std::io::Result<()> {
-        let drift = sys
-            .sample(t, y, &mut sample_state, &mut qdd, &mut lambda)
-            .and_then(|d| {
-                if model.constraint_count() > 0 {
-                    model.constraints(&sample_state, &mut residual)?;
-                }
-                Ok(d)
-            });
+    let mut emit = |p: &Point<'_>| -> std::io::Result<()> {
+        let sampled = match &p.known {
+            Some(known) => {
+                sys.sample_known(p.t, p.y, known, &mut sample_state, &mut qdd);
+                Ok(0.0)
+            }
+            None => sys.sample(p.t, p.y, &mut sample_state, &mut qdd, &mut lambda),
+        };
+        let drift = sampled.and_then(|d| {
+            if model.constraint_count() > 0 {
+                model.constraints(&sample_state, &mut residual)?;
+            }
+            Ok(d)
+        });
         match drift {
             Ok(d) => {
                 report.drift_max = report.drift_max.max(d);
@@ -636,6 +643,25 @@ pub fn simulate_into(
     })
 }
 
+/// An internal state on its way to a sample: `y` of the first-order form at `t` and, where
+/// the method knows them already, the accelerations and the inputs.
+pub(crate) struct Point<'a> {
+    /// Time, s.
+    pub t: f64,
+    /// The first-order state.
+    pub y: &'a [f64],
+    /// What the method knows besides (exact stepping of a form `y = [q; q̇]`).
+    pub known: Option<Known<'a>>,
+}
+
+/// Accelerations and inputs at a [`Point`], known to the method that computed it.
+pub(crate) struct Known<'a> {
+    /// q̈ of every coordinate.
+    pub qdd: &'a [f64],
+    /// `[u, u̇, ü]` of each input.
+    pub inputs: &'a [[f64; 3]],
+}
+
 /// Chooses and runs the method on the internal state `y0`.
 fn run_method(
     sys: &FirstOrder<'_>,
@@ -644,11 +670,13 @@ fn run_method(
     options: &Options,
     limit: u64,
     progress: &mut dyn FnMut(f64),
-    sink: &mut dyn FnMut(f64, &[f64]) -> std::io::Result<()>,
+    sink: &mut dyn FnMut(&Point<'_>) -> std::io::Result<()>,
 ) -> Result<(Method, Statistics), SimulationError> {
     let model = sys.model();
     if model.constraint_count() == model.dof() {
-        let steps = kinematic(sys, y0, times, progress, sink)?;
+        let steps = kinematic(sys, y0, times, progress, &mut |t, y| {
+            sink(&Point { t, y, known: None })
+        })?;
         let mut statistics = sys.counts();
         statistics.steps = steps;
         return Ok((Method::Kinematic, statistics));
@@ -684,6 +712,8 @@ fn run_method(
             }
         }
     }
+    // The integrators pass the state alone.
+    let mut state_sink = |t: f64, y: &[f64]| sink(&Point { t, y, known: None });
     let signal_hz = sys.inputs().iter().map(signal_rate_hz).fold(0.0, f64::max);
     let (estimated, rate_hz) = match method {
         Method::Rk4 => {
@@ -703,7 +733,7 @@ fn run_method(
     let steps = match method {
         Method::Rk4 => {
             let h = options.rk4_step.unwrap_or(options.dt_out / 10.0);
-            rk4(sys, y0, times, h, progress, sink)?
+            rk4(sys, y0, times, h, progress, &mut state_sink)?
         }
         Method::Tsit45 | Method::Bdf | Method::TrBdf2 | Method::Esdirk34 => {
             // A budget well above the estimate: enough for any run the spectrum describes,
@@ -739,7 +769,7 @@ fn run_method(
                 budget,
                 spec.fastest / TAU,
                 progress,
-                sink,
+                &mut state_sink,
             )?
         }
         Method::Auto | Method::Exact | Method::Kinematic => unreachable!("resolved above"),
