@@ -2,6 +2,11 @@
 //! states: the figures the peer comparison (`benches/peers/peers.py`) sets beside SymPy → CSE →
 //! C of the same chains at the same parameters and states. Beside each, the same 16 states
 //! through `mass_and_forcing_batch` (SIMD lanes), and the ratio of the two timed interleaved.
+//!
+//! With `BIOVIB_PEER_EOM` naming a directory that holds the peer script's compiled C
+//! (`libeomN.so`, each exporting `eom(p, q, qd, m, f)`), the C of each chain is loaded and timed
+//! interleaved with the scalar call on the same states: the comparison the machine's drift
+//! cannot tilt, since both sides run in turn in one process (the script sets it).
 
 use std::hint::black_box;
 
@@ -23,6 +28,47 @@ use chain8::chain8 as eight;
 pendulum_chain!(chain2, 2);
 pendulum_chain!(chain4, 4);
 pendulum_chain!(chain16, 16);
+
+/// SymPy → CSE → C of the chains, loaded from the peer script's shared libraries.
+#[cfg(target_os = "linux")]
+mod peer {
+    use std::ffi::{CString, c_char, c_int, c_void};
+
+    unsafe extern "C" {
+        fn dlopen(filename: *const c_char, flag: c_int) -> *mut c_void;
+        fn dlsym(handle: *mut c_void, symbol: *const c_char) -> *mut c_void;
+    }
+
+    /// `eom(p, q, qd, m, f)`: M's upper triangle row by row into `m`, f into `f`.
+    pub type Eom = unsafe extern "C" fn(*const f64, *const f64, *const f64, *mut f64, *mut f64);
+
+    /// The chain of `links` links from `$BIOVIB_PEER_EOM/libeom{links}.so`, if there is one.
+    pub fn load(links: usize) -> Option<Eom> {
+        let dir = std::env::var_os("BIOVIB_PEER_EOM")?;
+        let path = std::path::Path::new(&dir).join(format!("libeom{links}.so"));
+        let path = CString::new(path.to_str()?).ok()?;
+        const RTLD_NOW: c_int = 2;
+        // SAFETY: a path and a symbol name as C strings; the library is the script's own build
+        // of the function whose signature `Eom` declares, and it stays loaded.
+        unsafe {
+            let handle = dlopen(path.as_ptr(), RTLD_NOW);
+            if handle.is_null() {
+                return None;
+            }
+            let symbol = dlsym(handle, c"eom".as_ptr());
+            (!symbol.is_null()).then(|| std::mem::transmute::<*mut c_void, Eom>(symbol))
+        }
+    }
+}
+
+/// The chains' parameters in the C code's order: `[m…, l…, k…, c…, g]`.
+fn peer_parameters(n: usize) -> Vec<f64> {
+    [1.0, 0.3, 10.0, 0.5]
+        .iter()
+        .flat_map(|&v| std::iter::repeat_n(v, n))
+        .chain([9.81])
+        .collect()
+}
 
 /// The peer comparison's 16 states: θ_i = 0.3 sin(i + s), θ̇_i = 0.8 cos(2i + s).
 fn states<const N: usize>() -> Vec<State<N, 0>> {
@@ -73,6 +119,59 @@ macro_rules! bench_chain {
                 black_box(batched());
             },
         );
+        #[cfg(target_os = "linux")]
+        if let Some(eom) = peer::load($n) {
+            let p = peer_parameters($n);
+            let m = std::cell::RefCell::new(vec![0.0; $n * ($n + 1) / 2]);
+            let f = std::cell::RefCell::new(vec![0.0; $n]);
+            let call = |s: &State<$n, 0>, m: &mut [f64], f: &mut [f64]| {
+                // SAFETY: `eom` reads 4N + 1 parameters, N angles and N rates, and writes
+                // N(N + 1)/2 and N values: the lengths given.
+                unsafe {
+                    eom(
+                        p.as_ptr(),
+                        s.q.as_ptr(),
+                        s.qd.as_ptr(),
+                        m.as_mut_ptr(),
+                        f.as_mut_ptr(),
+                    )
+                }
+            };
+            let c = || {
+                let (mut m, mut f) = (m.borrow_mut(), f.borrow_mut());
+                let mut sum = 0.0;
+                for s in &states {
+                    call(s, &mut m, &mut f);
+                    black_box((&mut *m, &mut *f));
+                    sum += m[0] + f[0];
+                }
+                sum
+            };
+            // The same state gives the same M and f (the C's CSE rounds differently).
+            let (mb, fb) = model.mass_and_forcing(&states[3]);
+            call(&states[3], &mut m.borrow_mut(), &mut f.borrow_mut());
+            let worst = (0..$n)
+                .flat_map(|i| (i..$n).map(move |j| (i, j)))
+                .zip(m.borrow().iter())
+                .map(|((i, j), v)| (v - mb[(i, j)]).abs())
+                .chain(f.borrow().iter().zip(fb.iter()).map(|(a, b)| (a - b).abs()))
+                .fold(0.0f64, f64::max);
+            eprintln!(
+                "{}-link chain, C against biovib: largest difference {worst:.1e}",
+                $n
+            );
+            interleaved(
+                concat!(stringify!($n), "-link chain, scalar / SymPy-C"),
+                2000,
+                101,
+                &|| {
+                    black_box(c());
+                },
+                &|| {
+                    black_box(scalar());
+                },
+            );
+        }
         $g.bench_function(concat!(stringify!($n), "-link chain, M and f"), |b| {
             b.iter(scalar)
         });

@@ -12,6 +12,8 @@ Every figure is measured on the run; each result is also checked against the bio
 (`eval`, `modes`, `frf`, `simulate --method exact`). Optional: nothing in the Rust tests needs it.
 With --criterion the script then runs the matching criterion benchmarks (`cargo bench`) in the
 same session and prints biovib's figure and the ratio beside each peer's.
+It first times the chains' C and biovib's scalar call in turn in one process (`cargo bench
+--bench eom` with BIOVIB_PEER_EOM, see benches/eom.rs): those are the ratios to quote.
 Usage: python3 benches/peers/peers.py [--biovib PATH] [--max-links 16] [--criterion] [--json OUT]
 """
 import argparse, ctypes, json, os, platform, statistics, subprocess, sys, tempfile, time, timeit
@@ -261,6 +263,15 @@ def criterion_ns(keys):
     return out
 
 
+def interleaved_vs_c(lib_dir):
+    """`cargo bench --bench eom` with the compiled C beside it: each chain's scalar call and its C
+    timed in turn in one process (benches/eom.rs), the ratio that the machine's drift cannot tilt."""
+    print("cargo bench --bench eom, interleaved with the C ...", flush=True)
+    out = subprocess.run(["cargo", "bench", "--bench", "eom", "--", "nomatch"], cwd=REPO, check=True,
+                         env=dict(os.environ, BIOVIB_PEER_EOM=str(lib_dir)), capture_output=True, text=True)
+    return [l for l in out.stderr.splitlines() if "SymPy-C" in l or "C against biovib" in l]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--biovib", default=str(REPO / "target/release/biovib"), help="the release binary")
@@ -289,6 +300,8 @@ def main():
             print(f"{n:5d} {r['derive_s']:14.3f} {r['cse_s']:8.3f} {r['cse_subexpressions']:8d} "
                   f"{r['cse_ops']:6d} {r['gcc_s']:6.2f} {r['eval_ns']:14.1f} "
                   f"{r['max_rel_diff_vs_biovib_eval']:15.1e}", flush=True)
+        if args.criterion:
+            res["chain_interleaved_vs_c"] = interleaved_vs_c(tmp)
     lin = linear_cases(np, scipy, binary, args.repeats); res["hand_arm_8dof"] = lin
     print(f"\nhand-arm-8dof (biovib linearize; A, B rebuilt from M, C, K, B_u.. differ from the JSON's by "
           f"{lin['sign_convention_max_rel_diff_A_B']:.1e}, relative)")
@@ -312,6 +325,9 @@ def main():
         keys.update({k: v for k, v in CRITERION.items() if not k.startswith("chain")})
         ns = criterion_ns(keys)
         res["criterion_ns"] = ns
+        print("\nbiovib against the C, timed in turn in one process (the figures to trust):")
+        for line in res["chain_interleaved_vs_c"]:
+            print("  " + line)
         print("\nbiovib (criterion medians, this run) beside the peers; ratio = biovib / peer")
         for r in res["chain"]:
             b, w = ns[f"chain{r['links']}"], ns[f"chain_batched{r['links']}"]
