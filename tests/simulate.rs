@@ -268,76 +268,65 @@ fn stiffness_is_decay_not_oscillation() {
 
 #[test]
 fn failures_are_typed_errors_with_a_time() {
+    // The oscillator with m, k, c, from q = 0.1 m at rest: its error.
+    let failure = |m: f64, k: f64, c: f64, options: Options| {
+        let model = oscillator::Model::new(oscillator::Params { m, k, c });
+        simulate(&model, &[Signal::Zero], [0.1], [0.0], &options).unwrap_err()
+    };
     // A mass matrix that is not positive definite.
-    let model = oscillator::Model::new(oscillator::Params {
-        m: 0.0,
-        k: 1.0,
-        c: 0.0,
-    });
-    let e = simulate(
-        &model,
-        &[Signal::Zero],
-        [0.1],
-        [0.0],
-        &Options {
+    let e = failure(
+        0.0,
+        1.0,
+        0.0,
+        Options {
             method: Method::Tsit45,
             ..Options::default()
         },
-    )
-    .unwrap_err();
+    );
     assert!(
         matches!(e, SimulationError::Model(ModelError::MassNotPositiveDefinite { t }) if t == 0.0),
         "{e}"
     );
     // A fixed step far beyond stability diverges.
-    let model = oscillator::Model::new(oscillator::Params {
-        m: 1.0,
-        k: 1.0e8,
-        c: 0.0,
-    });
-    let e = simulate(
-        &model,
-        &[Signal::Zero],
-        [0.1],
-        [0.0],
-        &Options {
+    let e = failure(
+        1.0,
+        1.0e8,
+        0.0,
+        Options {
             method: Method::Rk4,
             rk4_step: Some(1e-2),
             t_end: 100.0,
             dt_out: 0.1,
             ..Options::default()
         },
-    )
-    .unwrap_err();
+    );
     assert!(
         matches!(e, SimulationError::Diverged { t } if t > 0.0),
         "{e}"
     );
     // Exact stepping of a linear model that grows without bound (negative damping: the
     // amplitude e^{25 t}) reports where it overflows, about t = 28 s.
-    let model = oscillator::Model::new(oscillator::Params {
-        m: 1.0,
-        k: 1.0e4,
-        c: -50.0,
-    });
-    let e = simulate(
-        &model,
-        &[Signal::Zero],
-        [0.1],
-        [0.0],
-        &Options {
+    let e = failure(
+        1.0,
+        1.0e4,
+        -50.0,
+        Options {
             method: Method::Exact,
             t_end: 100.0,
             dt_out: 0.1,
             ..Options::default()
         },
-    )
-    .unwrap_err();
+    );
     assert!(
         matches!(e, SimulationError::Diverged { t } if (25.0..30.0).contains(&t)),
         "{e}"
     );
     // Bad settings.
+    let model = oscillator::Model::new(oscillator::Params {
+        m: 1.0,
+        k: 1.0,
+        c: 0.0,
+    });
     assert!(
         simulate(
             &model,
