@@ -824,8 +824,19 @@ pub fn simulate_dyn(
     qd0: &[f64],
     options: &Options,
 ) -> Result<Trajectory, SimulationError> {
-    let (mut t, mut q, mut qd, mut qdd, mut multipliers) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    // One entry per output time, allocated once up to a million of them (a longer run grows
+    // as it goes, and fails as it goes if memory runs out); bad settings are `simulate_into`'s
+    // to report.
+    let samples = OutputTimes::new(options.t_end, options.dt_out)
+        .map_or(0, |times| times.len())
+        .min(1 << 20);
+    let (mut t, mut q, mut qd, mut qdd, mut multipliers) = (
+        Vec::with_capacity(samples),
+        Vec::with_capacity(samples),
+        Vec::with_capacity(samples),
+        Vec::with_capacity(samples),
+        Vec::with_capacity(samples),
+    );
     let summary = simulate_into(
         model,
         inputs,
