@@ -62,6 +62,7 @@ mod peer {
 }
 
 /// The chains' parameters in the C code's order: `[m…, l…, k…, c…, g]`.
+#[cfg(target_os = "linux")]
 fn peer_parameters(n: usize) -> Vec<f64> {
     [1.0, 0.3, 10.0, 0.5]
         .iter()
