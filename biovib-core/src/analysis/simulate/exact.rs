@@ -422,6 +422,7 @@ impl Projection {
 struct Rates {
     /// The rates' rows of `D V`.
     projection: Projection,
+    /// The stepped modes' eigenvalues.
     lambda: Vec<ComplexLanes>,
     /// The constant load's modal forcing.
     load: Vec<ComplexLanes>,
