@@ -492,6 +492,13 @@ enum ModalTerms {
     },
 }
 
+/// A response's direct part `[d₀, d₁, d₂]`, multiplying 1, s and s², at `w` (rad/s):
+/// `d₀ − ω² d₂ + iω d₁`.
+#[inline(always)]
+pub(super) fn direct_at(direct: [f64; 3], w: f64) -> Complex<f64> {
+    Complex::new(direct[0] - w * w * direct[2], w * direct[1])
+}
+
 /// One real mode's term `N/d` at `w` (rad/s), `minus_w2 = −ω²`, as (re, im), and `|d|²`:
 /// `d = ω_r² − ω² + iω c_r`, `N = p + iq` summed by even and odd powers of s = iω (s² = −ω² is
 /// real, so no complex product is needed), and `N/d = N d̄ / |d|²`.
@@ -590,10 +597,7 @@ impl ModalTerms {
         for (sum, &f) in sums.iter_mut().zip(freq_hz) {
             if sum.is_some_and(|(_, size)| !size.is_finite()) {
                 let w = TAU * f;
-                *sum = self.at(
-                    Complex::new(direct[0] - w * w * direct[2], w * direct[1]),
-                    w,
-                );
+                *sum = self.at(direct_at(direct, w), w);
             }
         }
         sums
@@ -636,10 +640,7 @@ impl<P: Copy, A: Copy, T: Fn(P, A, f64, f64) -> (f64, f64, f64)> LaneKernel for 
             for i in 0..n {
                 w[i] = TAU * block[i];
                 minus_w2[i] = -w[i] * w[i];
-                let direct = Complex::new(
-                    self.direct[0] - w[i] * w[i] * self.direct[2],
-                    w[i] * self.direct[1],
-                );
+                let direct = direct_at(self.direct, w[i]);
                 (re[i], im[i], size[i]) = (direct.re, direct.im, direct.l1_norm());
             }
             for (&pole, &a) in self.poles.iter().zip(self.numerators) {

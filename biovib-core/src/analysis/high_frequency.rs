@@ -27,7 +27,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::frf::real_term;
+use super::frf::{direct_at, real_term};
 use super::modes::is_diagonal;
 use crate::lanes::{LaneKernel, run_widest};
 use crate::model::LinearSystem;
@@ -205,8 +205,8 @@ impl LaneKernel for Block<'_> {
         }
         let (mut direct_re, mut direct_im) = (block(), block());
         for i in 0..f {
-            direct_re[i] = direct[0] - w[i] * w[i] * direct[2];
-            direct_im[i] = w[i] * direct[1];
+            let d = direct_at(direct, w[i]);
+            (direct_re[i], direct_im[i]) = (d.re, d.im);
         }
         // ω^{−2k}, and the moments' sum and error bound so far.
         let mut scale = [1.0; BLOCK];

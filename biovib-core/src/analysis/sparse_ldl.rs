@@ -26,8 +26,14 @@ pub(crate) struct DynamicStiffness<'a> {
 impl DynamicStiffness<'_> {
     /// Entry (i, j) at angular frequency `w` (rad/s).
     pub(crate) fn at(&self, i: usize, j: usize, w: f64) -> Complex<f64> {
-        Complex::new(self.k[(i, j)] - w * w * self.m[(i, j)], w * self.c[(i, j)])
+        entry(self.k[(i, j)], self.m[(i, j)], self.c[(i, j)], w, w * w)
     }
+}
+
+/// `k − ω²m + iωc` at angular frequency `w` (rad/s), `w2 = ω²`: one entry of `Z(ω)`.
+#[inline]
+fn entry(k: f64, m: f64, c: f64, w: f64, w2: f64) -> Complex<f64> {
+    Complex::new(k - w2 * m, w * c)
 }
 
 /// One structurally non-zero entry (i, j), i ≤ j, of K, M and C, with its values.
@@ -48,7 +54,7 @@ impl Coupling {
     /// `Z_ij(ω)` at angular frequency `w` (rad/s), `w2 = ω²`.
     #[inline]
     fn at(&self, w: f64, w2: f64) -> Complex<f64> {
-        Complex::new(self.k - w2 * self.m, w * self.c)
+        entry(self.k, self.m, self.c, w, w2)
     }
 }
 

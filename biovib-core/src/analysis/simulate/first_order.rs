@@ -164,12 +164,7 @@ impl<'a> FirstOrder<'a> {
     /// Writes the mechanical state at `(t, y)` into `s` (for a massless model solving the
     /// velocities of z, from those `s` holds).
     pub(crate) fn fill(&self, t: f64, y: &[f64], s: &mut DynState) -> Result<(), ModelError> {
-        let n = self.n;
-        s.t = t;
-        s.q.copy_from_slice(&y[..n]);
-        for (&i, v) in self.massive.iter().zip(&y[n..]) {
-            s.qd[i] = *v;
-        }
+        self.place(t, y, s);
         for (k, sig) in self.inputs.iter().enumerate() {
             let [u, ud, udd] = sig.eval(t);
             s.u[k] = u;
@@ -342,6 +337,16 @@ impl<'a> FirstOrder<'a> {
         Ok(drift)
     }
 
+    /// Time, coordinates and the massive coordinates' velocities at `(t, y)` into `s`.
+    fn place(&self, t: f64, y: &[f64], s: &mut DynState) {
+        let n = self.n;
+        s.t = t;
+        s.q.copy_from_slice(&y[..n]);
+        for (&i, v) in self.massive.iter().zip(&y[n..]) {
+            s.qd[i] = *v;
+        }
+    }
+
     /// The sample at `(t, y)` of a form `y = [q; q̇]` whose accelerations and inputs the
     /// method knows (see [`super::Known`]): copied, the model not evaluated.
     pub(crate) fn sample_known(
@@ -353,10 +358,7 @@ impl<'a> FirstOrder<'a> {
         qdd: &mut [f64],
     ) {
         debug_assert_eq!(self.shape, Shape::Plain);
-        let n = self.n;
-        s.t = t;
-        s.q.copy_from_slice(&y[..n]);
-        s.qd.copy_from_slice(&y[n..]);
+        self.place(t, y, s);
         for (k, [u, ud, udd]) in known.inputs.iter().enumerate() {
             (s.u[k], s.ud[k], s.udd[k]) = (*u, *ud, *udd);
         }
