@@ -1,5 +1,7 @@
 //! The batched equations (`mass_and_forcing_batch`, SIMD lanes) equal the scalar call on every
-//! seed model and on the pendulum chains, state by state.
+//! seed model and on the pendulum chains, state by state and bit for bit: both evaluate the same
+//! tape with the same IEEE operations, and both take the sines and cosines of angles from the
+//! same vectorised polynomial.
 
 #[macro_use]
 #[path = "common/chain8.rs"]
@@ -71,10 +73,10 @@ where
         .fold(0.0, f64::max)
 }
 
-/// Relative agreement of the batch with the scalar call: the vectorised sine and cosine are
-/// within one unit in the last place of the library's (unit-tested in `biovib_core::lanes`);
-/// the sums of a model's tape carry that to some tens of units.
-const TOLERANCE: f64 = 1e-13;
+/// Relative agreement of the batch with the scalar call: none. The two differ only where a
+/// sine's or cosine's argument needs a library call (`sin(exp(x))`), which the scalar call
+/// computes with the library and the batch with the polynomial; no seed model has one.
+const TOLERANCE: f64 = 0.0;
 
 macro_rules! check_models {
     ($draw:expr; $($module:ident / $params:ident),* $(,)?) => {{
@@ -140,7 +142,7 @@ fn a_batch_of_any_length_is_evaluated_whole() {
         model.mass_and_forcing_batch(&all[..len], &mut out).unwrap();
         for (s, (m, f)) in all[..len].iter().zip(&out) {
             let (sm, sf) = model.mass_and_forcing(s);
-            assert!((sm - m).amax() <= 1e-13 * sm.amax() && (sf - f).amax() <= 1e-13 * sf.amax());
+            assert_eq!((&sm, &sf), (m, f));
         }
     }
     assert!(LANES < all.len());
@@ -161,21 +163,30 @@ fn outputs_of_another_length_are_refused() {
     ));
 }
 
-/// The lane form is what runs: at small angles its sines come from the vectorised polynomial,
-/// which differs from the library in the last bit somewhere among many states.
+/// The scalar chain's sines and cosines are the vectorised polynomial's, not the library's: at
+/// some of many states the two differ in the last bit, and so do M and f computed from them.
 #[test]
-fn the_chain_takes_the_vectorised_path() {
-    let model = eight_links();
-    let draw: Vec<f64> = (0..97).map(|i| (i as f64 * 0.37).sin()).collect();
+fn the_scalar_chain_takes_its_sines_from_the_polynomial() {
+    use biovib_core::lanes::Lanes;
+    // Masses and lengths that are powers of two make every product exact, whatever the
+    // order the tape multiplies in: M₀₁ is one rounding of the cosine times a constant.
+    let model = chain3::Model::new(chain3::Params {
+        m: [1.0, 0.5, 0.25],
+        l: [0.5, 0.25, 0.125],
+        k: [0.0; 3],
+        c: [0.0; 3],
+        g: 0.0,
+    });
     let mut differs = 0;
-    for shift in 0..16 {
-        let states = states::<8, 0>(&draw[shift..]);
-        let mut out = vec![(SMatrix::zeros(), SVector::zeros()); states.len()];
-        model.mass_and_forcing_batch(&states, &mut out).unwrap();
-        for (s, (m, f)) in states.iter().zip(&out) {
-            let (sm, sf) = model.mass_and_forcing(s);
-            differs += usize::from(sm != *m || sf != *f);
-        }
+    for k in 0..200 {
+        let theta = [0.0137 * k as f64, 0.0, 0.0];
+        let s = State::<3, 0>::new(theta, [0.0; 3]);
+        let (m, _) = model.mass_and_forcing(&s);
+        // M₀₁ = (m₁ + m₂) l₀ l₁ cos(θ₀ − θ₁) with θ₁ = 0: the cosine of θ₀ scaled.
+        let (_, cos) = Lanes::splat(theta[0]).sin_cos();
+        let scale = (0.5 + 0.25) * 0.5 * 0.25;
+        assert_eq!(m[(0, 1)], scale * cos.to_array()[0], "θ₀ = {}", theta[0]);
+        differs += usize::from(m[(0, 1)] != scale * theta[0].cos());
     }
     assert!(differs > 0);
 }

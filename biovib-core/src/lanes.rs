@@ -8,8 +8,13 @@
 //!
 //! Every operation other than `sin`, `cos` and `sin_cos` gives exactly the scalar result,
 //! lane by lane (the functions without a SIMD form call the scalar ones). The vectorised sine
-//! and cosine are within a few units in the last place of the library's; lanes whose argument
+//! and cosine are within one unit in the last place of the library's; lanes whose argument
 //! exceeds [`POLYNOMIAL_RANGE`] take the library's path.
+//!
+//! The scalar equations use the same polynomial: `mass_and_forcing` and the other generated
+//! tapes gather the angles whose sines and cosines they need (those that need no library call
+//! themselves) into lanes, four at a time, instead of calling the library once per angle. So a
+//! batch gives the scalar call's results bit for bit.
 
 /// How many states one batched evaluation computes together.
 pub const LANES: usize = 4;

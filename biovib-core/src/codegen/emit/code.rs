@@ -11,10 +11,29 @@ use crate::symbolic::{CmpOp, Fun, Op, Sym, Tape};
 /// How many instructions' temporaries one `let` declares (see [`tape_code`]).
 pub const DECLARATION_GROUP: usize = 128;
 
+/// How emitted code computes the sines and cosines of a tape.
+#[derive(Clone, Copy)]
+pub enum Trig<'a> {
+    /// One `sin_cos` per argument: the batched tape, whose values are lanes of states already.
+    PerArgument,
+    /// The scalar tape: every sine and cosine whose argument needs no library call, [`LANES`]
+    /// arguments at a time on the given `Lanes` type (one vectorised polynomial for up to four
+    /// angles instead of a library call each; see [`tape_code`]).
+    ///
+    /// [`LANES`]: crate::lanes::LANES
+    InLanes(&'a TokenStream),
+}
+
 /// Straight-line statements for a tape, and the expression of each output.
 ///
 /// Constants and loads are written in place; every other instruction becomes one assignment
-/// to a temporary. A `sin` and `cos` of the same argument become one `sin_cos` call.
+/// to a temporary. The sines and cosines whose arguments need no library call (a chain's
+/// angles, their sums and differences) are computed first, four arguments at a time on
+/// `lanes` (`biovib_core::lanes::Lanes`): the chains' equations are bound by their trigonometry,
+/// and one vectorised polynomial for four angles costs less than one library call, besides
+/// leaving the registers alone (a call clobbers them all). The values are within one unit in
+/// the last place of the library's. Any other `sin` and `cos` of one argument become one
+/// `sin_cos` call.
 ///
 /// The temporaries are declared [`DECLARATION_GROUP`] at a time (`let (t0, t1, …);`, then
 /// `t0 = …;`) rather than one `let` each: every `let` opens a lexical scope nested in the
@@ -24,8 +43,9 @@ pub const DECLARATION_GROUP: usize = 128;
 pub fn tape_code(
     tape: &Tape,
     load: &dyn Fn(Sym) -> TokenStream,
+    lanes: &TokenStream,
 ) -> (Vec<TokenStream>, Vec<TokenStream>) {
-    tape_code_with(tape, load, &float_literal)
+    tape_code_with(tape, load, &float_literal, Trig::InLanes(lanes))
 }
 
 /// True when every instruction of `tape` has a form on `biovib_core::lanes::Lanes`: no
@@ -45,12 +65,20 @@ pub fn lane_safe(tape: &Tape) -> bool {
 }
 
 /// [`tape_code`] with the constants written by `constant` (`Lanes::splat(c)` for the batched
-/// evaluation).
+/// evaluation) and the sines and cosines as `trig` says.
 pub fn tape_code_with(
     tape: &Tape,
     load: &dyn Fn(Sym) -> TokenStream,
     constant: &dyn Fn(f64) -> TokenStream,
+    trig: Trig,
 ) -> (Vec<TokenStream>, Vec<TokenStream>) {
+    let in_lanes = match trig {
+        Trig::InLanes(_) => arguments_without_calls(tape),
+        Trig::PerArgument => vec![false; tape.ops.len()],
+    };
+    // The sines and cosines computed in lanes: each argument with its (temporary, is sine).
+    let mut lane_arguments: Vec<(usize, Vec<(usize, bool)>)> = Vec::new();
+    let mut lane_member: HashMap<usize, usize> = HashMap::new();
     let cos_to_sin = tape.sin_cos_pairs();
     let sin_to_cos: HashMap<usize, usize> = cos_to_sin.iter().map(|(&c, &s)| (s, c)).collect();
     let mut operand: Vec<TokenStream> = Vec::with_capacity(tape.ops.len());
@@ -66,6 +94,15 @@ pub fn tape_code_with(
             }
             Op::Load(s) => {
                 operand.push(load(s));
+                continue;
+            }
+            Op::Fun(f @ (Fun::Sin | Fun::Cos), x) if in_lanes[x] => {
+                let member = *lane_member.entry(x).or_insert_with(|| {
+                    lane_arguments.push((x, Vec::new()));
+                    lane_arguments.len() - 1
+                });
+                lane_arguments[member].1.push((i, f == Fun::Sin));
+                operand.push(quote!(#t));
                 continue;
             }
             Op::Fun(Fun::Sin | Fun::Cos, x)
@@ -173,9 +210,30 @@ pub fn tape_code_with(
         assignments.push((i, vec![t.clone()], quote!(#t = #rhs;)));
         operand.push(quote!(#t));
     }
+    // What the lanes' arguments need comes first, then the lanes, then the other library calls
+    // and what they need, then the rest; a stable partition keeps each part in tape order, so
+    // every operand still comes before its use.
+    let mut feeds_lanes = vec![false; tape.ops.len()];
+    for (x, _) in &lane_arguments {
+        feeds_lanes[*x] = true;
+    }
+    for i in (0..tape.ops.len()).rev() {
+        if feeds_lanes[i] {
+            for s in tape.ops[i].operands() {
+                feeds_lanes[s] = true;
+            }
+        }
+    }
     let early = library_calls_and_their_operands(tape);
-    // A stable partition keeps each group in tape order, so every operand still comes first.
-    let (mut ordered, rest): (Vec<_>, Vec<_>) = assignments.into_iter().partition(|a| early[a.0]);
+    let (mut ordered, rest): (Vec<_>, Vec<_>) =
+        assignments.into_iter().partition(|a| feeds_lanes[a.0]);
+    if let Trig::InLanes(lanes) = trig {
+        for chunk in lane_arguments.chunks(crate::lanes::LANES) {
+            ordered.push(lanes_statement(lanes, chunk, &operand));
+        }
+    }
+    let (calls, rest): (Vec<_>, Vec<_>) = rest.into_iter().partition(|a| early[a.0]);
+    ordered.extend(calls);
     ordered.extend(rest);
     let mut stmts = Vec::with_capacity(ordered.len() + ordered.len() / 64 + 1);
     for group in ordered.chunks(DECLARATION_GROUP) {
@@ -187,26 +245,67 @@ pub fn tape_code_with(
     (stmts, outputs)
 }
 
+/// One `Lanes::sin_cos` for up to [`LANES`](crate::lanes::LANES) arguments (the last lanes of
+/// a short chunk at 0), assigning each lane's sine and cosine to the temporaries that use them.
+fn lanes_statement(
+    lanes: &TokenStream,
+    chunk: &[(usize, Vec<(usize, bool)>)],
+    operand: &[TokenStream],
+) -> (usize, Vec<proc_macro2::Ident>, TokenStream) {
+    let padding = crate::lanes::LANES - chunk.len();
+    let arguments = chunk
+        .iter()
+        .map(|(x, _)| operand[*x].clone())
+        .chain(std::iter::repeat_n(quote!(0.0), padding));
+    let mut names = Vec::new();
+    let mut writes = Vec::new();
+    for (lane, (_, uses)) in chunk.iter().enumerate() {
+        let lane = crate::codegen::tokens::usize_lit(lane);
+        for &(i, is_sine) in uses {
+            let t = format_ident!("t{}", i);
+            let values = if is_sine { quote!(s) } else { quote!(c) };
+            writes.push(quote!(#t = #values[#lane];));
+            names.push(t);
+        }
+    }
+    let statement = quote!({
+        let (s, c) = #lanes::new([#(#arguments),*]).sin_cos();
+        let (s, c) = (s.to_array(), c.to_array());
+        #(#writes)*
+    });
+    (0, names, statement)
+}
+
+/// Marks the slots whose value needs no library call: the arguments of sines and cosines that
+/// [`Trig::InLanes`] computes in lanes.
+fn arguments_without_calls(tape: &Tape) -> Vec<bool> {
+    let mut needs_call = vec![false; tape.ops.len()];
+    for (i, op) in tape.ops.iter().enumerate() {
+        needs_call[i] = calls_library(op) || op.operands().iter().any(|&s| needs_call[s]);
+    }
+    needs_call.into_iter().map(|c| !c).collect()
+}
+
+/// Whether an instruction calls the math library (`sin`, `cos`, `tan`, `exp`, `ln`, `tanh`,
+/// `powf`, `powi`).
+fn calls_library(op: &Op) -> bool {
+    matches!(
+        op,
+        Op::Fun(
+            Fun::Sin | Fun::Cos | Fun::Tan | Fun::Exp | Fun::Ln | Fun::Tanh,
+            _
+        ) | Op::Powf(..)
+            | Op::Powi(..)
+    )
+}
+
 /// Marks the instructions that call the math library (`sin_cos`, `tan`, `exp`, `ln`, `tanh`,
 /// `powf`, `powi`) and everything their arguments need. The emitted code computes these first:
 /// a call clobbers every floating-point register, so each temporary alive across it is spilled
 /// to the stack and reloaded, and calls scattered through a tape make most temporaries cross
 /// one. Their arguments are mostly coordinates and parameters, so little else moves up.
 fn library_calls_and_their_operands(tape: &Tape) -> Vec<bool> {
-    let mut early: Vec<bool> = tape
-        .ops
-        .iter()
-        .map(|op| {
-            matches!(
-                op,
-                Op::Fun(
-                    Fun::Sin | Fun::Cos | Fun::Tan | Fun::Exp | Fun::Ln | Fun::Tanh,
-                    _
-                ) | Op::Powf(..)
-                    | Op::Powi(..)
-            )
-        })
-        .collect();
+    let mut early: Vec<bool> = tape.ops.iter().map(calls_library).collect();
     for i in (0..tape.ops.len()).rev() {
         if early[i] {
             for s in tape.ops[i].operands() {
@@ -215,4 +314,66 @@ fn library_calls_and_their_operands(tape: &Tape) -> Vec<bool> {
         }
     }
     early
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::symbolic::{Arena, SymbolKind};
+
+    /// The emitted statements of `tape` as one text, the loads written `x<index>`.
+    fn emitted(tape: &Tape) -> String {
+        let lanes = quote!(Lanes);
+        let (stmts, outs) = tape_code(
+            tape,
+            &|s| {
+                let x = format_ident!("x{}", s.index());
+                quote!(#x)
+            },
+            &lanes,
+        );
+        quote!(#(#stmts)* #(#outs)*).to_string()
+    }
+
+    #[test]
+    fn call_free_angles_share_one_vectorised_sin_cos_per_four() {
+        let mut a = Arena::new();
+        let x: Vec<_> = (0..5)
+            .map(|i| {
+                let s = a.declare(&format!("x{i}"), SymbolKind::Free).unwrap();
+                a.sym(s)
+            })
+            .collect();
+        let mut outputs = Vec::new();
+        for &xi in &x {
+            let (s, c) = (a.sin(xi), a.cos(xi));
+            outputs.push(a.mul([s, c]));
+        }
+        let sum = a.add([x[0], x[1]]);
+        outputs.push(a.sin(sum));
+        let code = emitted(&Tape::build(&mut a, &outputs));
+        // Six arguments: one statement of four lanes and one of two (and two lanes of padding).
+        assert_eq!(code.matches("Lanes :: new").count(), 2, "{code}");
+        assert_eq!(code.matches("sin_cos").count(), 2, "{code}");
+        assert!(
+            !code.contains(". sin ()") && !code.contains(". cos ()"),
+            "{code}"
+        );
+        assert_eq!(code.matches("0.0").count(), 2, "{code}");
+    }
+
+    #[test]
+    fn a_sine_of_a_library_result_keeps_its_own_call() {
+        let mut a = Arena::new();
+        let s = a.declare("x", SymbolKind::Free).unwrap();
+        let x = a.sym(s);
+        let e = a.fun(Fun::Exp, x);
+        let sin_e = a.sin(e);
+        let cos_x = a.cos(x);
+        let out = a.mul([sin_e, cos_x]);
+        let code = emitted(&Tape::build(&mut a, &[out]));
+        assert_eq!(code.matches("Lanes :: new").count(), 1, "{code}");
+        assert_eq!(code.matches(". sin ()").count(), 1, "{code}");
+        assert_eq!(code.matches(". exp ()").count(), 1, "{code}");
+    }
 }

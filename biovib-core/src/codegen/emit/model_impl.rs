@@ -4,7 +4,7 @@ use proc_macro2::TokenStream;
 use quote::{ToTokens, format_ident, quote};
 use syn::Path;
 
-use super::code::{lane_safe, tape_code, tape_code_with};
+use super::code::{Trig, lane_safe, tape_code, tape_code_with};
 use crate::codegen::Compiled;
 use crate::codegen::tokens::{float_literal, matrix, usize_lit};
 use crate::lagrange::{LINEARIZATION_BLOCKS, Lowered, System};
@@ -64,7 +64,8 @@ fn loader<'a>(c: &'a Compiled) -> impl Fn(Sym) -> TokenStream + 'a {
 pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
     let load = loader(c);
     let (n, nu) = (lowered.n, lowered.nu);
-    let code = |t: &Tape| tape_code(t, &load);
+    let lanes = quote!(#krate::lanes::Lanes);
+    let code = |t: &Tape| tape_code(t, &load, &lanes);
     let m_of =
         |out: &[TokenStream]| matrix(krate, n, n, &|i, j| out[lowered.upper_index(i, j)].clone());
 
@@ -321,10 +322,16 @@ fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
             }
         }
     });
-    let (stmts, outs) = tape_code_with(tape, &|s| name(s).into_token_stream(), &|v| {
+    let splat = |v: f64| {
         let v = float_literal(v);
         quote!(#lanes::splat(#v))
-    });
+    };
+    let (stmts, outs) = tape_code_with(
+        tape,
+        &|s| name(s).into_token_stream(),
+        &splat,
+        Trig::PerArgument,
+    );
     let n = lowered.n;
     let upper = lowered.upper_len();
     let at = |k: usize| {
