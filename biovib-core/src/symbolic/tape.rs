@@ -151,7 +151,122 @@ impl Tape {
         };
         let slots: Vec<Slot> = outputs.iter().map(|&o| lowering.lower(arena, o)).collect();
         lowering.tape.outputs = slots;
-        lowering.tape.compact()
+        lowering.tape.with_scalings_folded().compact()
+    }
+
+    /// The tape with its multiplications by positive powers of two carried along as a scale of
+    /// each slot instead of computed, and applied only where a value must be whole: at a
+    /// function, a comparison or an output, or where two terms of different scales meet.
+    /// Lagrange's equations are full of them — `½ m (2 a − 2 b)` from the derivative of a
+    /// square inside `½ m v²` — and the folded tape computes `m (a − b)`.
+    ///
+    /// The values are the same to the bit, zeros' signs included: scaling by a positive power
+    /// of two is exact and commutes with the rounding of sums, differences, products and
+    /// quotients — except where an intermediate value overflows or falls below the normal range
+    /// in one form and not in the other, far from any physical quantity. Scales are kept
+    /// within 2^±64.
+    fn with_scalings_folded(self) -> Tape {
+        /// The constant, if it is a positive power of two (normal).
+        fn power_of_two(c: f64) -> Option<f64> {
+            (c.is_normal() && c > 0.0 && c.to_bits() & ((1u64 << 52) - 1) == 0).then_some(c)
+        }
+        const LIMIT: f64 = 18446744073709551616.0; // 2^64
+        let mut l = Lowering {
+            tape: Tape::default(),
+            slot_of: HashMap::default(),
+            consts: HashMap::default(),
+            known: HashMap::default(),
+        };
+        // Each old slot's value as `scale · value(new slot)`.
+        let mut scaled: Vec<(Slot, f64)> = Vec::with_capacity(self.ops.len());
+        let whole = |l: &mut Lowering, (slot, scale): (Slot, f64)| -> Slot {
+            if scale == 1.0 {
+                slot
+            } else {
+                let c = l.constant(scale);
+                l.push(Op::Mul(slot, c))
+            }
+        };
+        let constant_of = |l: &Lowering, slot: Slot| match l.tape.ops[slot] {
+            Op::Const(c) => power_of_two(c),
+            _ => None,
+        };
+        let in_range = |scale: f64| (1.0 / LIMIT..=LIMIT).contains(&scale.abs());
+        for op in &self.ops {
+            let next = match *op {
+                Op::Const(c) => (l.constant(c), 1.0),
+                Op::Load(s) => (l.push(Op::Load(s)), 1.0),
+                Op::Neg(a) => (l.push(Op::Neg(scaled[a].0)), scaled[a].1),
+                Op::Mul(a, b) | Op::Div(a, b) => {
+                    let (x, y) = (scaled[a], scaled[b]);
+                    let divide = matches!(op, Op::Div(..));
+                    let combine = |p: f64, q: f64| if divide { p / q } else { p * q };
+                    let as_scale = |slot: Slot, scale: f64| {
+                        constant_of(&l, slot)
+                            .map(|c| c * scale)
+                            .filter(|&c| in_range(c))
+                    };
+                    match (as_scale(x.0, x.1), as_scale(y.0, y.1)) {
+                        (_, Some(c)) if in_range(combine(x.1, c)) => (x.0, combine(x.1, c)),
+                        (Some(c), _) if !divide && in_range(c * y.1) => (y.0, c * y.1),
+                        _ if in_range(combine(x.1, y.1)) => {
+                            let slot = if divide {
+                                l.push(Op::Div(x.0, y.0))
+                            } else {
+                                l.push(Op::Mul(x.0, y.0))
+                            };
+                            (slot, combine(x.1, y.1))
+                        }
+                        _ => {
+                            let (xs, ys) = (whole(&mut l, x), whole(&mut l, y));
+                            let slot = if divide {
+                                l.push(Op::Div(xs, ys))
+                            } else {
+                                l.push(Op::Mul(xs, ys))
+                            };
+                            (slot, 1.0)
+                        }
+                    }
+                }
+                Op::Add(a, b) | Op::Sub(a, b) => {
+                    // The term with the larger scale is brought to the other's: when the other
+                    // is whole (scale 1) that is the multiplication the tape had, shared by
+                    // every sum the scaled term enters.
+                    let (x, y) = (scaled[a], scaled[b]);
+                    let scale = x.1.min(y.1);
+                    let xs = whole(&mut l, (x.0, x.1 / scale));
+                    let ys = whole(&mut l, (y.0, y.1 / scale));
+                    let slot = if matches!(op, Op::Add(..)) {
+                        l.push(Op::Add(xs, ys))
+                    } else {
+                        l.push(Op::Sub(xs, ys))
+                    };
+                    (slot, scale)
+                }
+                _ => {
+                    let mut operands = Vec::with_capacity(3);
+                    for a in op.operands() {
+                        operands.push((a, whole(&mut l, scaled[a])));
+                    }
+                    let new = op.map_slots(|a| {
+                        operands
+                            .iter()
+                            .find(|(old, _)| *old == a)
+                            .map(|(_, n)| *n)
+                            .expect("every operand mapped")
+                    });
+                    (l.push(new), 1.0)
+                }
+            };
+            scaled.push(next);
+        }
+        let outputs = self
+            .outputs
+            .iter()
+            .map(|&o| whole(&mut l, scaled[o]))
+            .collect();
+        l.tape.outputs = outputs;
+        l.tape
     }
 
     /// Removes instructions no output needs (lowering can leave a few behind).
@@ -735,5 +850,73 @@ mod tests {
         assert!(tape.ops.iter().any(|o| matches!(o, Op::Div(..))));
         let out = tape.eval(&|s| if s == xs { 2.0 } else { 4.0 });
         assert_eq!(out, vec![2.0 / 4f64.powi(3), 1.0 / 16.0]);
+    }
+
+    /// `½ m (2 a − 2 b)`, as the derivative of `½ m v²` leaves it: the powers of two fold away.
+    #[test]
+    fn powers_of_two_fold_into_scales() {
+        let mut a = Arena::new();
+        let names = ["m", "a", "b"];
+        let syms: Vec<Sym> = names
+            .iter()
+            .map(|n| a.declare(n, SymbolKind::Free).unwrap())
+            .collect();
+        let (m, x, y) = (a.sym(syms[0]), a.sym(syms[1]), a.sym(syms[2]));
+        let (half, two, minus_two) = (a.num(0.5), a.num(2.0), a.num(-2.0));
+        let ta = a.mul([two, x]);
+        let tb = a.mul([minus_two, y]);
+        let sum = a.add([ta, tb]);
+        let out = a.mul([half, m, sum]);
+        let tape = Tape::build_unfactored(&mut a, &[out]);
+        assert!(
+            tape.ops.iter().all(|op| !matches!(op, Op::Const(_))),
+            "{:?}",
+            tape.ops
+        );
+        assert_eq!(tape.counts().total, 2, "m (a − b): {:?}", tape.ops);
+        let value = |s: Sym| [1.3, 0.7, -0.2][syms.iter().position(|&t| t == s).unwrap()];
+        assert_eq!(
+            tape.eval(&value),
+            vec![0.5 * 1.3 * (2.0 * 0.7 - 2.0 * -0.2)]
+        );
+    }
+
+    /// The same bits, or both NaN.
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    proptest::proptest! {
+        /// Random tapes of sums, products, quotients, negations and functions over constants
+        /// that are often powers of two: folding their scalings changes no value.
+        #[test]
+        fn folding_scalings_keeps_every_value(
+            code in proptest::collection::vec((0u8..9, 0usize..1000, 0usize..1000), 1..60),
+            x in proptest::array::uniform3(-4.0..4.0f64),
+        ) {
+            const CONSTANTS: [f64; 8] = [2.0, 0.5, -2.0, 4.0, 0.25, 3.0, 0.3, -1.0];
+            let mut ops: Vec<Op> = (0..3).map(|i| Op::Load(Sym(i))).collect();
+            for (kind, p, q) in code {
+                let (a, b) = (p % ops.len(), q % ops.len());
+                ops.push(match kind {
+                    0 => Op::Const(CONSTANTS[p % CONSTANTS.len()]),
+                    1 => Op::Add(a, b),
+                    2 => Op::Sub(a, b),
+                    3 | 4 => Op::Mul(a, b),
+                    5 => Op::Div(a, b),
+                    6 => Op::Neg(a),
+                    7 => Op::Fun(Fun::Sin, a),
+                    _ => Op::Max(a, b),
+                });
+            }
+            let outputs = (0..ops.len()).collect();
+            let tape = Tape { ops, outputs };
+            let folded = tape.clone().with_scalings_folded();
+            let value = |s: Sym| x[s.index()];
+            let (before, after) = (tape.eval(&value), folded.eval(&value));
+            for (i, (u, v)) in before.iter().zip(&after).enumerate() {
+                proptest::prop_assert!(same(*u, *v), "slot {i}: {u} against {v}");
+            }
+        }
     }
 }
