@@ -73,9 +73,7 @@ where
         .fold(0.0, f64::max)
 }
 
-/// Relative agreement of the batch with the scalar call: none. The two differ only where a
-/// sine's or cosine's argument needs a library call (`sin(exp(x))`), which the scalar call
-/// computes with the library and the batch with the polynomial; no seed model has one.
+/// Relative agreement of the batch with the scalar call: none, they are equal.
 const TOLERANCE: f64 = 0.0;
 
 macro_rules! check_models {

@@ -74,8 +74,10 @@ fn compare(what: &str, file: &dyn DynModel, compiled: &dyn DynModel) {
         let (mut m2, mut f2) = (DMatrix::zeros(n, n), DVector::zeros(n));
         file.mass_and_forcing(&s, &mut m1, &mut f1).unwrap();
         compiled.mass_and_forcing(&s, &mut m2, &mut f2).unwrap();
-        close(m1.as_slice(), m2.as_slice(), "M");
-        close(f1.as_slice(), f2.as_slice(), "f");
+        // The same tape, the parameters folded in by the same operations, the same sines:
+        // M and f to the bit.
+        assert_eq!(m1, m2, "{what} M");
+        assert_eq!(f1, f2, "{what} f");
         let mut qdd = vec![0.0; n];
         compiled.accelerations(&s, &mut qdd).unwrap();
         let mut qdd1 = vec![0.0; n];

@@ -13,14 +13,16 @@
 //!
 //! The scalar equations use the same polynomial: `mass_and_forcing` and the other generated
 //! tapes gather the angles whose sines and cosines they need (those that need no library call
-//! themselves) into lanes, four at a time, instead of calling the library once per angle. So a
-//! batch gives the scalar call's results bit for bit.
+//! themselves) into lanes, four at a time, instead of calling the library once per angle, and
+//! take any other sine and cosine from the scalar [`sin_cos`]; so does the evaluation of a tape
+//! at run time (the interpreted model files). So a batch gives the scalar call's results bit
+//! for bit, and a model file its compiled model's M and f.
 
 /// How many states one batched evaluation computes together.
 pub const LANES: usize = 4;
 
 #[cfg(feature = "numerics")]
-pub use simd::{Lanes, POLYNOMIAL_RANGE};
+pub use simd::Lanes;
 
 /// A computation that [`run_widest`] compiles for the widest vector unit the processor has: on
 /// [`Lanes`] (the generated batched equations), or loops over arrays the compiler vectorises
@@ -53,80 +55,94 @@ pub fn run_widest<K: LaneKernel>(kernel: K) -> K::Output {
     kernel.run()
 }
 
+/// Largest |x| (rad) whose sine and cosine come from the vectorised polynomial: the reduction
+/// by π/2 in three parts of 33 bits is exact in its products while the quotient has at most
+/// 20 bits (|x| < 2²⁰·π/2 ≈ 1.6·10⁶). Beyond it the library's functions take over.
+pub const POLYNOMIAL_RANGE: f64 = 1.0e6;
+
+// The reduction and the kernels of fdlibm (Sun Microsystems, 1993; `e_rem_pio2.c`,
+// `k_sin.c`, `k_cos.c`, as kept in FreeBSD's msun and in musl): π/2 in parts of 33 bits, and
+// the minimax polynomials of sin and cos on [−π/4, π/4], written as the sources print them.
+#[allow(clippy::excessive_precision)]
+mod fdlibm {
+    pub const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
+    pub const PIO2_1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000);
+    pub const PIO2_2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000);
+    pub const PIO2_3: f64 = f64::from_bits(0x3BA3_198A_2E00_0000);
+    pub const S1: f64 = -1.66666666666666324348e-01;
+    pub const S2: f64 = 8.33333333332248946124e-03;
+    pub const S3: f64 = -1.98412698298579493134e-04;
+    pub const S4: f64 = 2.75573137070700676789e-06;
+    pub const S5: f64 = -2.50507602534068634195e-08;
+    pub const S6: f64 = 1.58969099521155010221e-10;
+    pub const C1: f64 = 4.16666666666666019037e-02;
+    pub const C2: f64 = -1.38888888888741095749e-03;
+    pub const C3: f64 = 2.48015872894767294178e-05;
+    pub const C4: f64 = -2.75573143513906633035e-07;
+    pub const C5: f64 = 2.08757232129817482790e-09;
+    pub const C6: f64 = -1.13596475577881948265e-11;
+}
+use fdlibm::*;
+
+/// 1.5·2⁵²: adding it rounds a number below 2⁵¹ to an integer, held in the low bits.
+const SHIFTER: f64 = 6755399441055744.0;
+
+/// sin x and cos x for |x| ≤ [`POLYNOMIAL_RANGE`], branch-free (so that lanes vectorise):
+/// x = nπ/2 + r with |r| ≤ π/4, the kernels at r, and the quadrant n mod 4 picks and signs
+/// them.
+#[inline(always)]
+pub(crate) fn sin_cos_reduced(x: f64) -> (f64, f64) {
+    let shifted = x * INV_PIO2 + SHIFTER;
+    let n = shifted - SHIFTER;
+    let quadrant = shifted.to_bits();
+    let r = ((x - n * PIO2_1) - n * PIO2_2) - n * PIO2_3;
+    let z = r * r;
+    let w = z * z;
+    let sr = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let sin = r + z * r * (S1 + z * sr);
+    let cr = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let one_minus = 1.0 - hz;
+    let cos = one_minus + (((1.0 - one_minus) - hz) + z * cr);
+    // n odd: sin x = ±cos r, cos x = ∓sin r; n ≡ 2, 3: sin x negative of the pick; n ≡ 1, 2:
+    // cos x negative of the pick.
+    let swap = 0u64.wrapping_sub(quadrant & 1);
+    let (s, c) = (sin.to_bits(), cos.to_bits());
+    let pick_sin = (c & swap) | (s & !swap);
+    let pick_cos = (s & swap) | (c & !swap);
+    let sign_sin = (quadrant & 2) << 62;
+    let sign_cos = (quadrant.wrapping_add(1) & 2) << 62;
+    (
+        f64::from_bits(pick_sin ^ sign_sin),
+        f64::from_bits(pick_cos ^ sign_cos),
+    )
+}
+
+/// sin x and cos x (rad) as every lane of [`Lanes::sin_cos`] computes them: fdlibm's
+/// polynomials for |x| ≤ [`POLYNOMIAL_RANGE`], the library's functions beyond it and for values
+/// that are not finite. Generated code and the tapes' evaluation take every sine and cosine
+/// from here or from the lanes, so that compiled, batched and interpreted equations agree bit
+/// for bit; within one unit in the last place of the library's.
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() <= POLYNOMIAL_RANGE {
+        sin_cos_reduced(x)
+    } else {
+        (x.sin(), x.cos())
+    }
+}
+
 #[cfg(feature = "numerics")]
 mod simd {
     use std::ops::{Add, Div, Mul, Neg, Sub};
 
-    use super::LANES;
-
-    /// Largest |x| (rad) whose sine and cosine come from the vectorised polynomial: the reduction
-    /// by π/2 in three parts of 33 bits is exact in its products while the quotient has at most
-    /// 20 bits (|x| < 2²⁰·π/2 ≈ 1.6·10⁶). Beyond it the library's functions take over.
-    pub const POLYNOMIAL_RANGE: f64 = 1.0e6;
+    use super::{LANES, POLYNOMIAL_RANGE, sin_cos_reduced};
 
     /// [`LANES`] `f64` values, one per state of a batch. Every operation is written lane by lane
     /// on an array, a form the compiler turns into SIMD instructions once inlined.
     #[derive(Clone, Copy, Debug, PartialEq)]
     #[repr(transparent)]
     pub struct Lanes([f64; LANES]);
-
-    // The reduction and the kernels of fdlibm (Sun Microsystems, 1993; `e_rem_pio2.c`,
-    // `k_sin.c`, `k_cos.c`, as kept in FreeBSD's msun and in musl): π/2 in parts of 33 bits, and
-    // the minimax polynomials of sin and cos on [−π/4, π/4], written as the sources print them.
-    #[allow(clippy::excessive_precision)]
-    mod fdlibm {
-        pub const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
-        pub const PIO2_1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000);
-        pub const PIO2_2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000);
-        pub const PIO2_3: f64 = f64::from_bits(0x3BA3_198A_2E00_0000);
-        pub const S1: f64 = -1.66666666666666324348e-01;
-        pub const S2: f64 = 8.33333333332248946124e-03;
-        pub const S3: f64 = -1.98412698298579493134e-04;
-        pub const S4: f64 = 2.75573137070700676789e-06;
-        pub const S5: f64 = -2.50507602534068634195e-08;
-        pub const S6: f64 = 1.58969099521155010221e-10;
-        pub const C1: f64 = 4.16666666666666019037e-02;
-        pub const C2: f64 = -1.38888888888741095749e-03;
-        pub const C3: f64 = 2.48015872894767294178e-05;
-        pub const C4: f64 = -2.75573143513906633035e-07;
-        pub const C5: f64 = 2.08757232129817482790e-09;
-        pub const C6: f64 = -1.13596475577881948265e-11;
-    }
-    use fdlibm::*;
-
-    /// 1.5·2⁵²: adding it rounds a number below 2⁵¹ to an integer, held in the low bits.
-    const SHIFTER: f64 = 6755399441055744.0;
-
-    /// sin x and cos x for |x| ≤ [`POLYNOMIAL_RANGE`], branch-free (so that lanes vectorise):
-    /// x = nπ/2 + r with |r| ≤ π/4, the kernels at r, and the quadrant n mod 4 picks and signs
-    /// them.
-    #[inline(always)]
-    fn sin_cos_reduced(x: f64) -> (f64, f64) {
-        let shifted = x * INV_PIO2 + SHIFTER;
-        let n = shifted - SHIFTER;
-        let quadrant = shifted.to_bits();
-        let r = ((x - n * PIO2_1) - n * PIO2_2) - n * PIO2_3;
-        let z = r * r;
-        let w = z * z;
-        let sr = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
-        let sin = r + z * r * (S1 + z * sr);
-        let cr = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
-        let hz = 0.5 * z;
-        let one_minus = 1.0 - hz;
-        let cos = one_minus + (((1.0 - one_minus) - hz) + z * cr);
-        // n odd: sin x = ±cos r, cos x = ∓sin r; n ≡ 2, 3: sin x negative of the pick; n ≡ 1, 2:
-        // cos x negative of the pick.
-        let swap = 0u64.wrapping_sub(quadrant & 1);
-        let (s, c) = (sin.to_bits(), cos.to_bits());
-        let pick_sin = (c & swap) | (s & !swap);
-        let pick_cos = (s & swap) | (c & !swap);
-        let sign_sin = (quadrant & 2) << 62;
-        let sign_cos = (quadrant.wrapping_add(1) & 2) << 62;
-        (
-            f64::from_bits(pick_sin ^ sign_sin),
-            f64::from_bits(pick_cos ^ sign_cos),
-        )
-    }
 
     impl Lanes {
         /// The lanes `a[0]`, …, `a[LANES − 1]`.

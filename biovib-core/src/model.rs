@@ -561,10 +561,9 @@ pub trait Lagrangian<const N: usize, const NU: usize>:
     ///
     /// Generated models evaluate their tape on [`Lanes`](crate::lanes::Lanes) (SIMD
     /// arithmetic and a vectorised sine and cosine), giving the scalar call's results bit for
-    /// bit (the scalar call takes its sines and cosines from the same polynomial), except for a
-    /// sine or cosine of an argument that itself needs a library call (`sin(exp(x))`): the
-    /// scalar call computes that with the library, within one unit in the last place. A tape
-    /// with comparisons or selections, and this default, evaluate the states one by one.
+    /// bit: the scalar call takes its sines and cosines from the same polynomial
+    /// ([`lanes::sin_cos`](crate::lanes::sin_cos)). A tape with comparisons or selections, and
+    /// this default, evaluate the states one by one.
     fn mass_and_forcing_lanes(
         &self,
         s: &[State<N, NU>; LANES],

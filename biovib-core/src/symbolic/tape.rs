@@ -390,6 +390,10 @@ impl Tape {
                 Op::Powi(a, n) => r(a).powi(n),
                 Op::Powf(a, b) => r(a).powf(r(b)),
                 Op::Sqrt(a) => r(a).sqrt(),
+                // The generated code's sines and cosines (`lanes::sin_cos`), so that a tape
+                // run here gives what the emitted Rust gives.
+                Op::Fun(Fun::Sin, a) => crate::lanes::sin_cos(r(a)).0,
+                Op::Fun(Fun::Cos, a) => crate::lanes::sin_cos(r(a)).1,
                 Op::Fun(f, a) => f.apply(r(a)),
                 Op::Max(a, b) => r(a).max(r(b)),
                 Op::Min(a, b) => r(a).min(r(b)),
@@ -834,7 +838,8 @@ mod tests {
         assert_eq!(c.mul, 2);
         let out = tape.eval(&|s| if s == xs { 0.3 } else { -1.2 });
         let v = 0.3f64 + -1.2;
-        assert_eq!(out, vec![v.sin() * 0.3, v.cos() * -1.2, 0.3 - -1.2]);
+        let (sin, cos) = crate::lanes::sin_cos(v);
+        assert_eq!(out, vec![sin * 0.3, cos * -1.2, 0.3 - -1.2]);
     }
 
     #[test]

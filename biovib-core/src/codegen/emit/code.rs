@@ -17,8 +17,9 @@ pub enum Trig<'a> {
     /// One `sin_cos` per argument: the batched tape, whose values are lanes of states already.
     PerArgument,
     /// The scalar tape: every sine and cosine whose argument needs no library call, [`LANES`]
-    /// arguments at a time on the given `Lanes` type (one vectorised polynomial for up to four
-    /// angles instead of a library call each; see [`tape_code`]).
+    /// arguments at a time on `Lanes` of the given `lanes` module (one vectorised polynomial
+    /// for up to four angles instead of a library call each; see [`tape_code`]), the others
+    /// from its scalar `sin_cos`.
     ///
     /// [`LANES`]: crate::lanes::LANES
     InLanes(&'a TokenStream),
@@ -29,11 +30,11 @@ pub enum Trig<'a> {
 /// Constants and loads are written in place; every other instruction becomes one assignment
 /// to a temporary. The sines and cosines whose arguments need no library call (a chain's
 /// angles, their sums and differences) are computed first, four arguments at a time on
-/// `lanes` (`biovib_core::lanes::Lanes`): the chains' equations are bound by their trigonometry,
-/// and one vectorised polynomial for four angles costs less than one library call, besides
-/// leaving the registers alone (a call clobbers them all). The values are within one unit in
-/// the last place of the library's. Any other `sin` and `cos` of one argument become one
-/// `sin_cos` call.
+/// `Lanes` of the module `lanes` (`biovib_core::lanes`): the chains' equations are bound by
+/// their trigonometry, and one vectorised polynomial for four angles costs less than one
+/// library call, besides leaving the registers alone (a call clobbers them all). Any other
+/// `sin` and `cos` of one argument become one call of the module's scalar `sin_cos`, the same
+/// polynomial. The values are within one unit in the last place of the library's.
 ///
 /// The temporaries are declared [`DECLARATION_GROUP`] at a time (`let (t0, t1, …);`, then
 /// `t0 = …;`) rather than one `let` each: every `let` opens a lexical scope nested in the
@@ -115,10 +116,14 @@ pub fn tape_code_with(
                 if i == sin.min(cos) {
                     let (ts, tc) = (format_ident!("t{}", sin), format_ident!("t{}", cos));
                     let x = o(x);
+                    let call = match trig {
+                        Trig::InLanes(lanes) => quote!(#lanes::sin_cos(#x)),
+                        Trig::PerArgument => quote!(#x.sin_cos()),
+                    };
                     assignments.push((
                         i,
                         vec![ts.clone(), tc.clone()],
-                        quote!((#ts, #tc) = #x.sin_cos();),
+                        quote!((#ts, #tc) = #call;),
                     ));
                 }
                 operand.push(quote!(#t));
@@ -158,15 +163,17 @@ pub fn tape_code_with(
             }
             Op::Fun(f, a) => {
                 let a = o(a);
-                match f {
-                    Fun::Sin => quote!(#a.sin()),
-                    Fun::Cos => quote!(#a.cos()),
-                    Fun::Tan => quote!(#a.tan()),
-                    Fun::Exp => quote!(#a.exp()),
-                    Fun::Ln => quote!(#a.ln()),
-                    Fun::Abs => quote!(#a.abs()),
-                    Fun::Tanh => quote!(#a.tanh()),
-                    Fun::Sign => {
+                match (f, trig) {
+                    (Fun::Sin, Trig::InLanes(lanes)) => quote!(#lanes::sin_cos(#a).0),
+                    (Fun::Cos, Trig::InLanes(lanes)) => quote!(#lanes::sin_cos(#a).1),
+                    (Fun::Sin, _) => quote!(#a.sin()),
+                    (Fun::Cos, _) => quote!(#a.cos()),
+                    (Fun::Tan, _) => quote!(#a.tan()),
+                    (Fun::Exp, _) => quote!(#a.exp()),
+                    (Fun::Ln, _) => quote!(#a.ln()),
+                    (Fun::Abs, _) => quote!(#a.abs()),
+                    (Fun::Tanh, _) => quote!(#a.tanh()),
+                    (Fun::Sign, _) => {
                         quote!(if #a > 0.0 { 1.0 } else if #a < 0.0 { -1.0 } else { 0.0 * #a })
                     }
                 }
@@ -269,7 +276,7 @@ fn lanes_statement(
         }
     }
     let statement = quote!({
-        let (s, c) = #lanes::new([#(#arguments),*]).sin_cos();
+        let (s, c) = #lanes::Lanes::new([#(#arguments),*]).sin_cos();
         let (s, c) = (s.to_array(), c.to_array());
         #(#writes)*
     });
@@ -323,7 +330,7 @@ mod tests {
 
     /// The emitted statements of `tape` as one text, the loads written `x<index>`.
     fn emitted(tape: &Tape) -> String {
-        let lanes = quote!(Lanes);
+        let lanes = quote!(lanes);
         let (stmts, outs) = tape_code(
             tape,
             &|s| {
@@ -363,7 +370,7 @@ mod tests {
     }
 
     #[test]
-    fn a_sine_of_a_library_result_keeps_its_own_call() {
+    fn a_sine_of_a_library_result_takes_the_scalar_polynomial() {
         let mut a = Arena::new();
         let s = a.declare("x", SymbolKind::Free).unwrap();
         let x = a.sym(s);
@@ -373,7 +380,8 @@ mod tests {
         let out = a.mul([sin_e, cos_x]);
         let code = emitted(&Tape::build(&mut a, &[out]));
         assert_eq!(code.matches("Lanes :: new").count(), 1, "{code}");
-        assert_eq!(code.matches(". sin ()").count(), 1, "{code}");
+        assert_eq!(code.matches("lanes :: sin_cos (").count(), 1, "{code}");
+        assert!(!code.contains(". sin ()"), "{code}");
         assert_eq!(code.matches(". exp ()").count(), 1, "{code}");
     }
 }

@@ -64,7 +64,7 @@ fn loader<'a>(c: &'a Compiled) -> impl Fn(Sym) -> TokenStream + 'a {
 pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
     let load = loader(c);
     let (n, nu) = (lowered.n, lowered.nu);
-    let lanes = quote!(#krate::lanes::Lanes);
+    let lanes = quote!(#krate::lanes);
     let code = |t: &Tape| tape_code(t, &load, &lanes);
     let m_of =
         |out: &[TokenStream]| matrix(krate, n, n, &|i, j| out[lowered.upper_index(i, j)].clone());
