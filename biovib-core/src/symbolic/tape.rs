@@ -82,6 +82,19 @@ impl Op {
 }
 
 impl Op {
+    /// The instruction with each operand `a` replaced by `f(a)`, `f` called once per operand
+    /// in order (it may add instructions to a tape being built).
+    pub fn with_operands(&self, mut f: impl FnMut(Slot) -> Slot) -> Op {
+        let mapped: Vec<(Slot, Slot)> = self.operands().into_iter().map(|a| (a, f(a))).collect();
+        self.map_slots(|a| {
+            mapped
+                .iter()
+                .find(|(old, _)| *old == a)
+                .map(|(_, n)| *n)
+                .expect("every operand mapped")
+        })
+    }
+
     /// The same instruction with each operand slot mapped by `f`.
     pub fn map_slots(self, f: impl Fn(Slot) -> Slot) -> Op {
         match self {
@@ -244,17 +257,7 @@ impl Tape {
                     (slot, scale)
                 }
                 _ => {
-                    let mut operands = Vec::with_capacity(3);
-                    for a in op.operands() {
-                        operands.push((a, whole(&mut l, scaled[a])));
-                    }
-                    let new = op.map_slots(|a| {
-                        operands
-                            .iter()
-                            .find(|(old, _)| *old == a)
-                            .map(|(_, n)| *n)
-                            .expect("every operand mapped")
-                    });
+                    let new = op.with_operands(|a| whole(&mut l, scaled[a]));
                     (l.push(new), 1.0)
                 }
             };
@@ -457,17 +460,7 @@ impl Tape {
                 slot[i] = Some(operand(chosen, &mut ops));
                 continue;
             }
-            let mut mapped = Vec::with_capacity(3);
-            for a in op.operands() {
-                mapped.push((a, operand(a, &mut ops)));
-            }
-            let new = op.map_slots(|a| {
-                mapped
-                    .iter()
-                    .find(|(old, _)| *old == a)
-                    .map(|(_, n)| *n)
-                    .expect("every operand mapped")
-            });
+            let new = op.with_operands(|a| operand(a, &mut ops));
             ops.push(new);
             slot[i] = Some(ops.len() - 1);
         }
