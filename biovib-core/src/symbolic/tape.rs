@@ -292,27 +292,7 @@ impl Tape {
                 continue;
             }
             new_index[i] = ops.len();
-            let m = |s: Slot| new_index[s];
-            ops.push(match *op {
-                Op::Const(c) => Op::Const(c),
-                Op::Load(s) => Op::Load(s),
-                Op::Add(a, b) => Op::Add(m(a), m(b)),
-                Op::Sub(a, b) => Op::Sub(m(a), m(b)),
-                Op::Mul(a, b) => Op::Mul(m(a), m(b)),
-                Op::Div(a, b) => Op::Div(m(a), m(b)),
-                Op::Neg(a) => Op::Neg(m(a)),
-                Op::Powi(a, n) => Op::Powi(m(a), n),
-                Op::Powf(a, b) => Op::Powf(m(a), m(b)),
-                Op::Sqrt(a) => Op::Sqrt(m(a)),
-                Op::Fun(f, a) => Op::Fun(f, m(a)),
-                Op::Max(a, b) => Op::Max(m(a), m(b)),
-                Op::Min(a, b) => Op::Min(m(a), m(b)),
-                Op::Cmp(c, a, b) => Op::Cmp(c, m(a), m(b)),
-                Op::And(a, b) => Op::And(m(a), m(b)),
-                Op::Or(a, b) => Op::Or(m(a), m(b)),
-                Op::Not(a) => Op::Not(m(a)),
-                Op::Select(c, a, b) => Op::Select(m(c), m(a), m(b)),
-            });
+            ops.push(op.map_slots(|s| new_index[s]));
         }
         let outputs = self.outputs.iter().map(|&o| new_index[o]).collect();
         Tape { ops, outputs }
