@@ -156,12 +156,7 @@ impl Tape {
 
     /// Lowers `outputs` as they are.
     pub fn build_unfactored(arena: &mut Arena, outputs: &[Id]) -> Tape {
-        let mut lowering = Lowering {
-            tape: Tape::default(),
-            slot_of: HashMap::default(),
-            consts: HashMap::default(),
-            known: HashMap::default(),
-        };
+        let mut lowering = Lowering::default();
         let slots: Vec<Slot> = outputs.iter().map(|&o| lowering.lower(arena, o)).collect();
         lowering.tape.outputs = slots;
         lowering.tape.with_scalings_folded().compact()
@@ -184,12 +179,7 @@ impl Tape {
             (c.is_normal() && c > 0.0 && c.to_bits() & ((1u64 << 52) - 1) == 0).then_some(c)
         }
         const LIMIT: f64 = 18446744073709551616.0; // 2^64
-        let mut l = Lowering {
-            tape: Tape::default(),
-            slot_of: HashMap::default(),
-            consts: HashMap::default(),
-            known: HashMap::default(),
-        };
+        let mut l = Lowering::default();
         // Each old slot's value as `scale · value(new slot)`.
         let mut scaled: Vec<(Slot, f64)> = Vec::with_capacity(self.ops.len());
         let whole = |l: &mut Lowering, (slot, scale): (Slot, f64)| -> Slot {
@@ -206,6 +196,13 @@ impl Tape {
         };
         let in_range = |scale: f64| (1.0 / LIMIT..=LIMIT).contains(&scale.abs());
         for op in &self.ops {
+            // The same binary operation on other operands.
+            let same = |p: Slot, q: Slot| match op {
+                Op::Mul(..) => Op::Mul(p, q),
+                Op::Div(..) => Op::Div(p, q),
+                Op::Add(..) => Op::Add(p, q),
+                _ => Op::Sub(p, q),
+            };
             let next = match *op {
                 Op::Const(c) => (l.constant(c), 1.0),
                 Op::Load(s) => (l.push(Op::Load(s)), 1.0),
@@ -223,21 +220,11 @@ impl Tape {
                         (_, Some(c)) if in_range(combine(x.1, c)) => (x.0, combine(x.1, c)),
                         (Some(c), _) if !divide && in_range(c * y.1) => (y.0, c * y.1),
                         _ if in_range(combine(x.1, y.1)) => {
-                            let slot = if divide {
-                                l.push(Op::Div(x.0, y.0))
-                            } else {
-                                l.push(Op::Mul(x.0, y.0))
-                            };
-                            (slot, combine(x.1, y.1))
+                            (l.push(same(x.0, y.0)), combine(x.1, y.1))
                         }
                         _ => {
                             let (xs, ys) = (whole(&mut l, x), whole(&mut l, y));
-                            let slot = if divide {
-                                l.push(Op::Div(xs, ys))
-                            } else {
-                                l.push(Op::Mul(xs, ys))
-                            };
-                            (slot, 1.0)
+                            (l.push(same(xs, ys)), 1.0)
                         }
                     }
                 }
@@ -249,12 +236,7 @@ impl Tape {
                     let scale = x.1.min(y.1);
                     let xs = whole(&mut l, (x.0, x.1 / scale));
                     let ys = whole(&mut l, (y.0, y.1 / scale));
-                    let slot = if matches!(op, Op::Add(..)) {
-                        l.push(Op::Add(xs, ys))
-                    } else {
-                        l.push(Op::Sub(xs, ys))
-                    };
-                    (slot, scale)
+                    (l.push(same(xs, ys)), scale)
                 }
                 _ => {
                     let new = op.with_operands(|a| whole(&mut l, scaled[a]));
@@ -496,6 +478,7 @@ impl Tape {
     }
 }
 
+#[derive(Default)]
 struct Lowering {
     tape: Tape,
     slot_of: HashMap<Id, Slot>,

@@ -220,18 +220,12 @@ pub fn tape_code_with(
     // What the lanes' arguments need comes first, then the lanes, then the other library calls
     // and what they need, then the rest; a stable partition keeps each part in tape order, so
     // every operand still comes before its use.
-    let mut feeds_lanes = vec![false; tape.ops.len()];
+    let mut arguments = vec![false; tape.ops.len()];
     for (x, _) in &lane_arguments {
-        feeds_lanes[*x] = true;
+        arguments[*x] = true;
     }
-    for i in (0..tape.ops.len()).rev() {
-        if feeds_lanes[i] {
-            for s in tape.ops[i].operands() {
-                feeds_lanes[s] = true;
-            }
-        }
-    }
-    let early = library_calls_and_their_operands(tape);
+    let feeds_lanes = and_what_they_need(tape, arguments);
+    let early = and_what_they_need(tape, tape.ops.iter().map(calls_library).collect());
     let (mut ordered, rest): (Vec<_>, Vec<_>) =
         assignments.into_iter().partition(|a| feeds_lanes[a.0]);
     if let Trig::InLanes(lanes) = trig {
@@ -280,6 +274,7 @@ fn lanes_statement(
         let (s, c) = (s.to_array(), c.to_array());
         #(#writes)*
     });
+    // The position only sorts the assignments, which are already in order here.
     (0, names, statement)
 }
 
@@ -293,8 +288,12 @@ fn arguments_without_calls(tape: &Tape) -> Vec<bool> {
     needs_call.into_iter().map(|c| !c).collect()
 }
 
-/// Whether an instruction calls the math library (`sin`, `cos`, `tan`, `exp`, `ln`, `tanh`,
-/// `powf`, `powi`).
+/// Whether an instruction calls the math library (`tan`, `exp`, `ln`, `tanh`, `powf`, `powi`)
+/// or, in scalar code, takes a sine or cosine from the polynomial in its place. The emitted
+/// code computes these and what they need first: a call clobbers every floating-point
+/// register, so each temporary alive across it is spilled to the stack and reloaded, and calls
+/// scattered through a tape make most temporaries cross one. Their arguments are mostly
+/// coordinates and parameters, so little else moves up.
 fn calls_library(op: &Op) -> bool {
     matches!(
         op,
@@ -306,21 +305,16 @@ fn calls_library(op: &Op) -> bool {
     )
 }
 
-/// Marks the instructions that call the math library (`sin_cos`, `tan`, `exp`, `ln`, `tanh`,
-/// `powf`, `powi`) and everything their arguments need. The emitted code computes these first:
-/// a call clobbers every floating-point register, so each temporary alive across it is spilled
-/// to the stack and reloaded, and calls scattered through a tape make most temporaries cross
-/// one. Their arguments are mostly coordinates and parameters, so little else moves up.
-fn library_calls_and_their_operands(tape: &Tape) -> Vec<bool> {
-    let mut early: Vec<bool> = tape.ops.iter().map(calls_library).collect();
+/// The marked instructions and, transitively, every instruction their operands need.
+fn and_what_they_need(tape: &Tape, mut marked: Vec<bool>) -> Vec<bool> {
     for i in (0..tape.ops.len()).rev() {
-        if early[i] {
+        if marked[i] {
             for s in tape.ops[i].operands() {
-                early[s] = true;
+                marked[s] = true;
             }
         }
     }
-    early
+    marked
 }
 
 #[cfg(test)]
