@@ -581,7 +581,7 @@ fn comparison(
 }
 
 /// What a run's contact forces did: their least values, and the samples where one pulls.
-fn contact_note(multipliers: &[Vec<f64>], contacts: &[usize]) -> String {
+fn contact_note(multipliers: &biovib_core::analysis::Rows, contacts: &[usize]) -> String {
     if contacts.is_empty() {
         return String::new();
     }

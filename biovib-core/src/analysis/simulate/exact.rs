@@ -394,12 +394,10 @@ impl Projection {
         // 0 · y is zero for every finite y and NaN otherwise: summed on whole lanes, one
         // test per projection instead of one per row (the padding rows are zero).
         let mut finite = [0.0; LANES];
-        for ((y, re), im) in self
-            .out
-            .iter_mut()
-            .zip(self.re.chunks_exact(ns))
-            .zip(self.im.chunks_exact(ns))
-        {
+        // Each chunk's columns by offset, not `chunks_exact(ns)`: that divides by `ns` to count
+        // its chunks, and two such divisions per projection cost as much as a chunk's sum.
+        for (c, y) in self.out.iter_mut().enumerate() {
+            let (re, im) = (&self.re[c * ns..][..ns], &self.im[c * ns..][..ns]);
             let mut sum = [0.0; LANES];
             for ((re, im), z) in re.chunks_exact(LANES).zip(im.chunks_exact(LANES)).zip(z) {
                 for m in 0..LANES {
@@ -753,7 +751,7 @@ fn run(e: Exact<'_>) -> Result<Statistics, SimulationError> {
                     qdd: r
                         .projection
                         .at(&r.zd)
-                        .ok_or(SimulationError::Diverged { t: target })?,
+                        .ok_or_else(|| SimulationError::Diverged { t: target })?,
                     inputs: &r.inputs,
                 })
             }
@@ -763,7 +761,7 @@ fn run(e: Exact<'_>) -> Result<Statistics, SimulationError> {
             t: target,
             y: state
                 .at(&z)
-                .ok_or(SimulationError::Diverged { t: target })?,
+                .ok_or_else(|| SimulationError::Diverged { t: target })?,
             known,
         };
         output(&point, sink)?;

@@ -342,8 +342,13 @@ impl<'a> FirstOrder<'a> {
         let n = self.n;
         s.t = t;
         s.q.copy_from_slice(&y[..n]);
-        for (&i, v) in self.massive.iter().zip(&y[n..]) {
-            s.qd[i] = *v;
+        if self.massive.len() == n {
+            // Every coordinate massive (the usual case): one copy instead of a scatter.
+            s.qd.copy_from_slice(&y[n..]);
+        } else {
+            for (&i, v) in self.massive.iter().zip(&y[n..]) {
+                s.qd[i] = *v;
+            }
         }
     }
 

@@ -27,6 +27,7 @@ mod adaptive;
 mod columns;
 pub(crate) mod exact;
 mod first_order;
+mod rows;
 
 use std::f64::consts::TAU;
 
@@ -34,6 +35,7 @@ use nalgebra::DMatrix;
 
 pub use columns::{Column, Columns, Quantity, force_unit};
 pub(crate) use first_order::FirstOrder;
+pub use rows::{RowIter, Rows};
 
 use super::dynamic::{DynModel, Erased};
 use super::signals::Signal;
@@ -299,14 +301,14 @@ pub struct Summary {
 pub struct Trajectory {
     /// Output times, s.
     pub t: Vec<f64>,
-    /// Coordinates at each output time.
-    pub q: Vec<Vec<f64>>,
+    /// Coordinates at each output time: `q[i]` is the row of output time `i`.
+    pub q: Rows,
     /// Velocities at each output time.
-    pub qd: Vec<Vec<f64>>,
+    pub qd: Rows,
     /// Accelerations at each output time.
-    pub qdd: Vec<Vec<f64>>,
-    /// Multipliers at each output time (empty vectors without constraints).
-    pub multipliers: Vec<Vec<f64>>,
+    pub qdd: Rows,
+    /// Multipliers at each output time (rows of no entries without constraints).
+    pub multipliers: Rows,
     /// The method actually used.
     pub method: Method,
     /// Work done.
@@ -681,15 +683,12 @@ fn run_method(
         statistics.steps = steps;
         return Ok((Method::Kinematic, statistics));
     }
-    let spec = spectrum(sys, y0, options.t_end)?;
-    let mut method = match options.method {
-        Method::Auto if model.structure().linear => Method::Exact,
-        Method::Auto if spec.is_stiff(options.t_end) => Method::TrBdf2,
-        Method::Auto => Method::Tsit45,
-        m => m,
-    };
-    if method == Method::Exact {
-        if !model.structure().linear {
+    // Exact stepping needs no spectrum: it decomposes the state matrix itself, and the
+    // spectrum's eigenvalues (as costly as a thousand outputs of the 8-DOF model) would only
+    // choose a method that is already chosen.
+    let linear = model.structure().linear;
+    if options.method == Method::Exact || (options.method == Method::Auto && linear) {
+        if !linear {
             return Err(SimulationError::NotExact(
                 "the model is not linear with constant coefficients",
             ));
@@ -697,14 +696,8 @@ fn run_method(
         match exact::integrate(sys, y0, times, progress, sink) {
             Ok(result) => return Ok((Method::Exact, result?)),
             Err(exact::NotExact::Model(e)) => return Err(e.into()),
-            Err(exact::NotExact::Defective) if options.method == Method::Auto => {
-                // No trustworthy eigenbasis (a rigid-body mode, say): integrate instead.
-                method = if spec.is_stiff(options.t_end) {
-                    Method::TrBdf2
-                } else {
-                    Method::Tsit45
-                };
-            }
+            // No trustworthy eigenbasis (a rigid-body mode, say): `auto` integrates instead.
+            Err(exact::NotExact::Defective) if options.method == Method::Auto => {}
             Err(exact::NotExact::Defective) => {
                 return Err(SimulationError::NotExact(
                     "the state matrix has no well-conditioned eigenbasis",
@@ -712,6 +705,12 @@ fn run_method(
             }
         }
     }
+    let spec = spectrum(sys, y0, options.t_end)?;
+    let method = match options.method {
+        Method::Auto if spec.is_stiff(options.t_end) => Method::TrBdf2,
+        Method::Auto => Method::Tsit45,
+        m => m,
+    };
     // The integrators pass the state alone.
     let mut state_sink = |t: f64, y: &[f64]| sink(&Point { t, y, known: None });
     let signal_hz = sys.inputs().iter().map(signal_rate_hz).fold(0.0, f64::max);
@@ -830,13 +829,14 @@ pub fn simulate_dyn(
     let samples = OutputTimes::new(options.t_end, options.dt_out)
         .map_or(0, |times| times.len())
         .min(1 << 20);
-    let (mut t, mut q, mut qd, mut qdd, mut multipliers) = (
-        Vec::with_capacity(samples),
-        Vec::with_capacity(samples),
-        Vec::with_capacity(samples),
-        Vec::with_capacity(samples),
-        Vec::with_capacity(samples),
+    let (n, nc) = (model.dof(), model.constraint_count());
+    let mut t = Vec::with_capacity(samples);
+    let (mut q, mut qd, mut qdd) = (
+        Rows::with_capacity(n, samples),
+        Rows::with_capacity(n, samples),
+        Rows::with_capacity(n, samples),
     );
+    let mut multipliers = Rows::with_capacity(nc, samples);
     let summary = simulate_into(
         model,
         inputs,
@@ -846,10 +846,10 @@ pub fn simulate_dyn(
         &mut |_| {},
         &mut |sample| {
             t.push(sample.t());
-            q.push(sample.q().to_vec());
-            qd.push(sample.qd().to_vec());
-            qdd.push(sample.qdd.to_vec());
-            multipliers.push(sample.multipliers.to_vec());
+            q.push(sample.q());
+            qd.push(sample.qd());
+            qdd.push(sample.qdd);
+            multipliers.push(sample.multipliers);
             Ok(())
         },
     )?;
