@@ -55,6 +55,23 @@ pub fn run_widest<K: LaneKernel>(kernel: K) -> K::Output {
     kernel.run()
 }
 
+/// Writes lane `l` of the lanes `o` to `out[l]` as `at(o, l)` (a state's results from its
+/// lane of every output).
+///
+/// Not inlined, on purpose: the lanes must be stored whole, four values side by side, for the
+/// compiler to see the tape before them as arithmetic on vectors. Inlined, the stores went
+/// lane by lane to the states' matrices, and the tape was compiled one lane at a time.
+#[inline(never)]
+pub fn scatter<const K: usize, T>(
+    o: &[[f64; LANES]; K],
+    out: &mut [T; LANES],
+    at: impl Fn(&[[f64; LANES]; K], usize) -> T,
+) {
+    for (l, out) in out.iter_mut().enumerate() {
+        *out = at(o, l);
+    }
+}
+
 /// Largest |x| (rad) whose sine and cosine come from the vectorised polynomial: the reduction
 /// by π/2 in three parts of 33 bits is exact in its products while the quotient has at most
 /// 20 bits (|x| < 2²⁰·π/2 ≈ 1.6·10⁶). Beyond it the library's functions take over.

@@ -299,7 +299,10 @@ pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream 
 
 /// `mass_and_forcing_lanes`: the joint tape of M and f on `Lanes`, one state per lane. Each
 /// load is gathered (or, for a parameter, splat) once before the tape; a tape that is not
-/// [`lane_safe`] keeps the trait's state-by-state default.
+/// [`lane_safe`] keeps the trait's state-by-state default. The outputs are stored whole into
+/// one array of lanes and handed to `lanes::scatter`, which writes each state's M and f: the
+/// whole-lane stores are where the compiler starts turning the tape into vector instructions
+/// (see [`crate::lanes::scatter`]).
 fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
     let tape = &lowered.mass_and_forcing;
     if !lane_safe(tape) {
@@ -367,9 +370,7 @@ fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
                     #(#gathers)*
                     #(#stmts)*
                     let o: [[f64; #krate::lanes::LANES]; #count] = [#(#outs.to_array()),*];
-                    for (l, out) in self.out.iter_mut().enumerate() {
-                        *out = (#m, #f);
-                    }
+                    #krate::lanes::scatter(&o, self.out, |o, l| (#m, #f));
                 }
             }
             #krate::lanes::run_widest(Kernel { model: self, s, out })
