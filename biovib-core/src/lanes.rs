@@ -6,6 +6,12 @@
 //! library call per state (the dominant cost of a pendulum chain's equations). See
 //! [`Lagrangian::mass_and_forcing_batch`](crate::Lagrangian::mass_and_forcing_batch).
 //!
+//! The arithmetic is written in the instruction set the kernel is given ([`Isa`]): AVX2's
+//! vector instructions, one per operation on four lanes, when [`run_widest`] finds the
+//! processor has them, else arrays. Arrays alone were left to the compiler to vectorise, and
+//! on a long tape it did so only near the stores of the results (its vectoriser follows
+//! operands a dozen levels deep from a store): the 2-link chain's tape ran one lane at a time.
+//!
 //! Every operation other than `sin`, `cos` and `sin_cos` gives exactly the scalar result,
 //! lane by lane (the functions without a SIMD form call the scalar ones). The vectorised sine
 //! and cosine are within one unit in the last place of the library's; lanes whose argument
@@ -24,52 +30,172 @@ pub const LANES: usize = 4;
 #[cfg(feature = "numerics")]
 pub use simd::Lanes;
 
+/// The instruction set a [`LaneKernel`] runs on, as a token passed to it: [`Portable`]
+/// arithmetic on arrays, which any target compiles, or, on x86-64, [`Avx2`]'s vector
+/// instructions, whose token exists only once the processor is known to have them. Every
+/// operation is the same IEEE operation in both, so the two give the same results bit for bit.
+pub trait Isa: Copy {
+    /// [`LANES`] `f64` values as this instruction set holds them.
+    type Vector: Copy;
+    /// Every lane `v`.
+    fn splat(self, v: f64) -> Self::Vector;
+    /// The lanes of an array.
+    fn load(self, a: [f64; LANES]) -> Self::Vector;
+    /// The lanes as an array.
+    fn store(self, v: Self::Vector) -> [f64; LANES];
+    /// `a + b`, lane by lane.
+    fn add(self, a: Self::Vector, b: Self::Vector) -> Self::Vector;
+    /// `a − b`, lane by lane.
+    fn sub(self, a: Self::Vector, b: Self::Vector) -> Self::Vector;
+    /// `a · b`, lane by lane.
+    fn mul(self, a: Self::Vector, b: Self::Vector) -> Self::Vector;
+    /// `a / b`, lane by lane.
+    fn div(self, a: Self::Vector, b: Self::Vector) -> Self::Vector;
+    /// `−a` (the sign flipped, zeros' included), lane by lane.
+    fn neg(self, a: Self::Vector) -> Self::Vector;
+    /// Square root (correctly rounded), lane by lane.
+    fn sqrt(self, a: Self::Vector) -> Self::Vector;
+}
+
+/// Arithmetic on arrays, lane by lane: any target, in the build's instruction set (which the
+/// compiler may vectorise).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Portable;
+
+impl Isa for Portable {
+    type Vector = [f64; LANES];
+    #[inline(always)]
+    fn splat(self, v: f64) -> [f64; LANES] {
+        [v; LANES]
+    }
+    #[inline(always)]
+    fn load(self, a: [f64; LANES]) -> [f64; LANES] {
+        a
+    }
+    #[inline(always)]
+    fn store(self, v: [f64; LANES]) -> [f64; LANES] {
+        v
+    }
+    #[inline(always)]
+    fn add(self, a: [f64; LANES], b: [f64; LANES]) -> [f64; LANES] {
+        std::array::from_fn(|l| a[l] + b[l])
+    }
+    #[inline(always)]
+    fn sub(self, a: [f64; LANES], b: [f64; LANES]) -> [f64; LANES] {
+        std::array::from_fn(|l| a[l] - b[l])
+    }
+    #[inline(always)]
+    fn mul(self, a: [f64; LANES], b: [f64; LANES]) -> [f64; LANES] {
+        std::array::from_fn(|l| a[l] * b[l])
+    }
+    #[inline(always)]
+    fn div(self, a: [f64; LANES], b: [f64; LANES]) -> [f64; LANES] {
+        std::array::from_fn(|l| a[l] / b[l])
+    }
+    #[inline(always)]
+    fn neg(self, a: [f64; LANES]) -> [f64; LANES] {
+        a.map(|x| -x)
+    }
+    #[inline(always)]
+    fn sqrt(self, a: [f64; LANES]) -> [f64; LANES] {
+        a.map(f64::sqrt)
+    }
+}
+
+/// AVX2's 256-bit vector instructions, one per operation on all four lanes. The token can only
+/// be made by [`run_widest`], after it has found that the processor has AVX2, and the
+/// operations are only compiled into the code that [`run_widest`] runs with AVX2 enabled.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx2(());
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_div_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd,
+        _mm256_sqrt_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_xor_pd,
+    };
+
+    use super::{Avx2, Isa, LANES};
+
+    // SAFETY (every `unsafe` block below): an `Avx2` exists only once `run_widest` has found
+    // that the processor has AVX2 (its field is private to this crate's `lanes`), and the
+    // intrinsics need AVX; the pointers are to arrays of `LANES` = 4 values.
+    impl Isa for Avx2 {
+        type Vector = __m256d;
+        #[inline(always)]
+        fn splat(self, v: f64) -> __m256d {
+            unsafe { _mm256_set1_pd(v) }
+        }
+        #[inline(always)]
+        fn load(self, a: [f64; LANES]) -> __m256d {
+            unsafe { _mm256_loadu_pd(a.as_ptr()) }
+        }
+        #[inline(always)]
+        fn store(self, v: __m256d) -> [f64; LANES] {
+            let mut a = [0.0; LANES];
+            unsafe { _mm256_storeu_pd(a.as_mut_ptr(), v) };
+            a
+        }
+        #[inline(always)]
+        fn add(self, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_add_pd(a, b) }
+        }
+        #[inline(always)]
+        fn sub(self, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_sub_pd(a, b) }
+        }
+        #[inline(always)]
+        fn mul(self, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_mul_pd(a, b) }
+        }
+        #[inline(always)]
+        fn div(self, a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_div_pd(a, b) }
+        }
+        #[inline(always)]
+        fn neg(self, a: __m256d) -> __m256d {
+            // The sign bit flipped, as `-x` does (`0 − x` would turn −0 into +0).
+            unsafe { _mm256_xor_pd(a, _mm256_set1_pd(-0.0)) }
+        }
+        #[inline(always)]
+        fn sqrt(self, a: __m256d) -> __m256d {
+            unsafe { _mm256_sqrt_pd(a) }
+        }
+    }
+}
+
 /// A computation that [`run_widest`] compiles for the widest vector unit the processor has: on
-/// [`Lanes`] (the generated batched equations), or loops over arrays the compiler vectorises
-/// (the frequency responses' real-mode sums, exact stepping). `run` must be
-/// `#[inline(always)]`, so that its body is compiled inside the wide context.
+/// [`Lanes`] of the instruction set it is given (the generated batched equations), or loops
+/// over arrays the compiler vectorises (the frequency responses' real-mode sums, exact
+/// stepping). `run` must be `#[inline(always)]`, so that its body is compiled inside the wide
+/// context.
 pub trait LaneKernel {
     /// What the computation returns.
     type Output;
-    /// Runs the computation.
-    fn run(self) -> Self::Output;
+    /// Runs the computation on the instruction set `isa`.
+    fn run<I: Isa>(self, isa: I) -> Self::Output;
 }
 
 /// Runs `kernel`, on x86-64 compiled for AVX2 when the processor has it (four `f64` lanes per
-/// register instead of SSE2's two, and three-operand instructions), else for the build's
-/// target. The two give the same results bit for bit: the arithmetic is the same IEEE
-/// operations (no contraction into fused multiply-adds), only wider.
+/// register instead of SSE2's two, and three-operand instructions) and given the [`Avx2`]
+/// token, else for the build's target with [`Portable`]. The two give the same results bit
+/// for bit: the arithmetic is the same IEEE operations (no contraction into fused
+/// multiply-adds), only wider.
 #[inline(always)]
 pub fn run_widest<K: LaneKernel>(kernel: K) -> K::Output {
     #[cfg(target_arch = "x86_64")]
     {
         #[target_feature(enable = "avx2")]
         fn avx2<K: LaneKernel>(kernel: K) -> K::Output {
-            kernel.run()
+            kernel.run(Avx2(()))
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2, as checked just above.
             return unsafe { avx2(kernel) };
         }
     }
-    kernel.run()
-}
-
-/// Writes lane `l` of the lanes `o` to `out[l]` as `at(o, l)` (a state's results from its
-/// lane of every output).
-///
-/// Not inlined, on purpose: the lanes must be stored whole, four values side by side, for the
-/// compiler to see the tape before them as arithmetic on vectors. Inlined, the stores went
-/// lane by lane to the states' matrices, and the tape was compiled one lane at a time.
-#[inline(never)]
-pub fn scatter<const K: usize, T>(
-    o: &[[f64; LANES]; K],
-    out: &mut [T; LANES],
-    at: impl Fn(&[[f64; LANES]; K], usize) -> T,
-) {
-    for (l, out) in out.iter_mut().enumerate() {
-        *out = at(o, l);
-    }
+    kernel.run(Portable)
 }
 
 /// Largest |x| (rad) whose sine and cosine come from the vectorised polynomial: the reduction
@@ -153,43 +279,75 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 mod simd {
     use std::ops::{Add, Div, Mul, Neg, Sub};
 
-    use super::{LANES, POLYNOMIAL_RANGE, sin_cos_reduced};
+    use super::{Isa, LANES, POLYNOMIAL_RANGE, Portable, sin_cos_reduced};
 
-    /// [`LANES`] `f64` values, one per state of a batch. Every operation is written lane by lane
-    /// on an array, a form the compiler turns into SIMD instructions once inlined.
-    #[derive(Clone, Copy, Debug, PartialEq)]
-    #[repr(transparent)]
-    pub struct Lanes([f64; LANES]);
+    /// [`LANES`] `f64` values, one per state of a batch, held as the instruction set `I` holds
+    /// them (see [`Isa`]): [`Portable`] arrays by default, or [`Avx2`](super::Avx2) vectors
+    /// inside [`run_widest`](super::run_widest). Arithmetic and square roots are the
+    /// instruction set's; other functions go lane by lane through the scalar ones.
+    #[derive(Clone, Copy, Debug)]
+    pub struct Lanes<I: Isa = Portable> {
+        v: I::Vector,
+        isa: I,
+    }
 
     impl Lanes {
-        /// The lanes `a[0]`, …, `a[LANES − 1]`.
+        /// The lanes `a[0]`, …, `a[LANES − 1]`, as arrays.
         #[inline(always)]
         pub const fn new(a: [f64; LANES]) -> Self {
-            Self(a)
+            Lanes {
+                v: a,
+                isa: Portable,
+            }
         }
 
-        /// Every lane `v`.
+        /// Every lane `v`, as arrays.
         #[inline(always)]
         pub const fn splat(v: f64) -> Self {
-            Self([v; LANES])
+            Lanes::new([v; LANES])
+        }
+    }
+
+    impl<I: Isa> Lanes<I> {
+        /// The lanes `a[0]`, …, `a[LANES − 1]` in the instruction set `isa`.
+        #[inline(always)]
+        pub fn load(isa: I, a: [f64; LANES]) -> Self {
+            Lanes {
+                v: isa.load(a),
+                isa,
+            }
+        }
+
+        /// Every lane `v` in the instruction set `isa`.
+        #[inline(always)]
+        pub fn splat_in(isa: I, v: f64) -> Self {
+            Lanes {
+                v: isa.splat(v),
+                isa,
+            }
         }
 
         /// The lanes as an array.
         #[inline(always)]
-        pub const fn to_array(self) -> [f64; LANES] {
-            self.0
+        pub fn to_array(self) -> [f64; LANES] {
+            self.isa.store(self.v)
+        }
+
+        #[inline(always)]
+        fn with(self, v: I::Vector) -> Self {
+            Lanes { v, isa: self.isa }
         }
 
         /// Applies a scalar function lane by lane (the exact scalar result).
         #[inline(always)]
         fn map(self, f: impl Fn(f64) -> f64) -> Self {
-            Self(self.0.map(f))
+            Lanes::load(self.isa, self.to_array().map(f))
         }
 
         #[inline(always)]
         fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-            let (a, b) = (self.0, other.0);
-            Self(std::array::from_fn(|l| f(a[l], b[l])))
+            let (a, b) = (self.to_array(), other.to_array());
+            Lanes::load(self.isa, std::array::from_fn(|l| f(a[l], b[l])))
         }
 
         /// Sine and cosine (arguments in rad): fdlibm's polynomials after a reduction by π/2,
@@ -197,17 +355,18 @@ mod simd {
         /// [`POLYNOMIAL_RANGE`] or not finite.
         #[inline(always)]
         pub fn sin_cos(self) -> (Self, Self) {
+            let x = self.to_array();
             let mut in_range = true;
-            for x in self.0 {
+            for x in x {
                 in_range &= x.abs() <= POLYNOMIAL_RANGE;
             }
             if in_range {
                 let mut s = [0.0; LANES];
                 let mut c = [0.0; LANES];
                 for l in 0..LANES {
-                    (s[l], c[l]) = sin_cos_reduced(self.0[l]);
+                    (s[l], c[l]) = sin_cos_reduced(x[l]);
                 }
-                (Self(s), Self(c))
+                (Lanes::load(self.isa, s), Lanes::load(self.isa, c))
             } else {
                 (self.map(f64::sin), self.map(f64::cos))
             }
@@ -228,7 +387,7 @@ mod simd {
         /// Square root (correctly rounded, as the scalar one).
         #[inline(always)]
         pub fn sqrt(self) -> Self {
-            self.map(f64::sqrt)
+            self.with(self.isa.sqrt(self.v))
         }
 
         /// |x|.
@@ -286,13 +445,19 @@ mod simd {
         }
     }
 
+    impl<I: Isa> PartialEq for Lanes<I> {
+        fn eq(&self, other: &Self) -> bool {
+            self.to_array() == other.to_array()
+        }
+    }
+
     macro_rules! binary {
         ($trait:ident, $method:ident) => {
-            impl $trait for Lanes {
+            impl<I: Isa> $trait for Lanes<I> {
                 type Output = Self;
                 #[inline(always)]
                 fn $method(self, other: Self) -> Self {
-                    self.zip(other, |a, b| a.$method(b))
+                    self.with(self.isa.$method(self.v, other.v))
                 }
             }
         };
@@ -302,11 +467,11 @@ mod simd {
     binary!(Mul, mul);
     binary!(Div, div);
 
-    impl Neg for Lanes {
+    impl<I: Isa> Neg for Lanes<I> {
         type Output = Self;
         #[inline(always)]
         fn neg(self) -> Self {
-            self.map(|x| -x)
+            self.with(self.isa.neg(self.v))
         }
     }
 
@@ -371,15 +536,59 @@ mod simd {
             }
         }
 
+        /// Every operation the instruction sets implement, on the widest one there is.
+        struct Ops([f64; LANES], [f64; LANES]);
+        impl super::super::LaneKernel for Ops {
+            type Output = [[f64; LANES]; 6];
+            #[inline(always)]
+            fn run<I: Isa>(self, isa: I) -> [[f64; LANES]; 6] {
+                let (x, y) = (Lanes::load(isa, self.0), Lanes::load(isa, self.1));
+                [x + y, x - y, x * y, x / y, -x, y.sqrt()].map(Lanes::to_array)
+            }
+        }
+
+        /// The widest unit's operations against the scalar ones, bit by bit.
+        fn wide_ops_are_scalar(a: [f64; LANES], b: [f64; LANES]) -> Result<(), TestCaseError> {
+            let [add, sub, mul, div, neg, sqrt] = super::super::run_widest(Ops(a, b));
+            for l in 0..LANES {
+                prop_assert_eq!(add[l].to_bits(), (a[l] + b[l]).to_bits());
+                prop_assert_eq!(sub[l].to_bits(), (a[l] - b[l]).to_bits());
+                prop_assert_eq!(mul[l].to_bits(), (a[l] * b[l]).to_bits());
+                prop_assert_eq!(div[l].to_bits(), (a[l] / b[l]).to_bits());
+                prop_assert_eq!(neg[l].to_bits(), (-a[l]).to_bits());
+                prop_assert_eq!(sqrt[l].to_bits(), b[l].sqrt().to_bits());
+            }
+            Ok(())
+        }
+
+        proptest! {
+            #[test]
+            fn the_widest_units_arithmetic_is_exact_lane_by_lane(
+                a in prop::array::uniform4(-1e3..1e3f64),
+                b in prop::array::uniform4(-1e3..1e3f64),
+            ) {
+                wide_ops_are_scalar(a, b)?;
+            }
+        }
+
+        #[test]
+        fn the_widest_unit_keeps_the_signs_of_zeros_and_the_specials() {
+            let a = [0.0, -0.0, f64::INFINITY, f64::NAN];
+            let b = [-0.0, 0.0, -1.0, 4.0];
+            wide_ops_are_scalar(a, b).unwrap();
+            wide_ops_are_scalar(b, a).unwrap();
+        }
+
         /// A little of everything a tape does, on lanes.
         struct Mixed([f64; LANES]);
         impl super::super::LaneKernel for Mixed {
             type Output = [f64; LANES];
             #[inline(always)]
-            fn run(self) -> [f64; LANES] {
-                let x = Lanes::new(self.0);
-                let (s, c) = (x * Lanes::splat(3.0)).sin_cos();
-                (s * c + x.sqrt() / (c - Lanes::splat(2.5)) - x.powi(3)).to_array()
+            fn run<I: Isa>(self, isa: I) -> [f64; LANES] {
+                let x = Lanes::load(isa, self.0);
+                let (s, c) = (x * Lanes::splat_in(isa, 3.0)).sin_cos();
+                let y = s * c + x.sqrt() / (c - Lanes::splat_in(isa, 2.5)) - x.powi(3);
+                (-y + x.abs() * Lanes::splat_in(isa, -0.0)).to_array()
             }
         }
 
@@ -388,7 +597,7 @@ mod simd {
             for k in 0..1000 {
                 let x: [f64; LANES] = std::array::from_fn(|l| (k * LANES + l) as f64 * 0.0137);
                 let wide = super::super::run_widest(Mixed(x));
-                let portable = super::super::LaneKernel::run(Mixed(x));
+                let portable = super::super::LaneKernel::run(Mixed(x), Portable);
                 assert_eq!(wide.map(f64::to_bits), portable.map(f64::to_bits));
             }
         }

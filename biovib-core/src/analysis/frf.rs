@@ -631,7 +631,7 @@ impl<P: Copy, A: Copy, T: Fn(P, A, f64, f64) -> (f64, f64, f64)> LaneKernel for 
     type Output = ();
 
     #[inline(always)]
-    fn run(self) {
+    fn run<I: crate::lanes::Isa>(self, _: I) {
         let [mut w, mut minus_w2, mut re, mut im, mut size] = [[0.0; SWEEP_BLOCK]; 5];
         for block in self.freq_hz.chunks(SWEEP_BLOCK) {
             let n = block.len();

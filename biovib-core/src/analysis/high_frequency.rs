@@ -173,7 +173,7 @@ impl LaneKernel for Block<'_> {
     type Output = ();
 
     #[inline(always)]
-    fn run(self) {
+    fn run<I: crate::lanes::Isa>(self, _: I) {
         let Block {
             expansion,
             poles,

@@ -289,7 +289,7 @@ impl LaneKernel for Exact<'_> {
     type Output = Result<Statistics, SimulationError>;
 
     #[inline(always)]
-    fn run(self) -> Self::Output {
+    fn run<I: crate::lanes::Isa>(self, _: I) -> Self::Output {
         run(self)
     }
 }
@@ -751,7 +751,7 @@ fn run(e: Exact<'_>) -> Result<Statistics, SimulationError> {
                     qdd: r
                         .projection
                         .at(&r.zd)
-                        .ok_or_else(|| SimulationError::Diverged { t: target })?,
+                        .ok_or(SimulationError::Diverged { t: target })?,
                     inputs: &r.inputs,
                 })
             }
@@ -761,7 +761,7 @@ fn run(e: Exact<'_>) -> Result<Statistics, SimulationError> {
             t: target,
             y: state
                 .at(&z)
-                .ok_or_else(|| SimulationError::Diverged { t: target })?,
+                .ok_or(SimulationError::Diverged { t: target })?,
             known,
         };
         output(&point, sink)?;

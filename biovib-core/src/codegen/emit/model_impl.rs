@@ -297,12 +297,10 @@ pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream 
     }
 }
 
-/// `mass_and_forcing_lanes`: the joint tape of M and f on `Lanes`, one state per lane. Each
-/// load is gathered (or, for a parameter, splat) once before the tape; a tape that is not
-/// [`lane_safe`] keeps the trait's state-by-state default. The outputs are stored whole into
-/// one array of lanes and handed to `lanes::scatter`, which writes each state's M and f: the
-/// whole-lane stores are where the compiler starts turning the tape into vector instructions
-/// (see [`crate::lanes::scatter`]).
+/// `mass_and_forcing_lanes`: the joint tape of M and f on `Lanes` of the instruction set
+/// `run_widest` gives the kernel (AVX2's vectors where the processor has them), one state per
+/// lane. Each load is gathered (or, for a parameter, splat) once before the tape; a tape that is not
+/// [`lane_safe`] keeps the trait's state-by-state default.
 fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
     let tape = &lowered.mass_and_forcing;
     if !lane_safe(tape) {
@@ -315,19 +313,19 @@ fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
     let gathers = loaded.iter().map(|&s| {
         let (id, value) = (name(s), scalar_load(s));
         match c.system.kind_of(s) {
-            SymbolKind::Param(_) => quote!(let #id = #lanes::splat(#value);),
+            SymbolKind::Param(_) => quote!(let #id = #lanes::splat_in(isa, #value);),
             _ => {
                 let per_lane = (0..crate::lanes::LANES).map(|l| {
                     let l = usize_lit(l);
                     quote!({ let s = &s[#l]; #value })
                 });
-                quote!(let #id = #lanes::new([#(#per_lane),*]);)
+                quote!(let #id = #lanes::load(isa, [#(#per_lane),*]);)
             }
         }
     });
     let splat = |v: f64| {
         let v = float_literal(v);
-        quote!(#lanes::splat(#v))
+        quote!(#lanes::splat_in(isa, #v))
     };
     let (stmts, outs) = tape_code_with(
         tape,
@@ -365,12 +363,14 @@ fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
             impl #krate::lanes::LaneKernel for Kernel<'_> {
                 type Output = ();
                 #[inline(always)]
-                fn run(self) {
+                fn run<I: #krate::lanes::Isa>(self, isa: I) {
                     let (p, s) = (&self.model.params, self.s);
                     #(#gathers)*
                     #(#stmts)*
                     let o: [[f64; #krate::lanes::LANES]; #count] = [#(#outs.to_array()),*];
-                    #krate::lanes::scatter(&o, self.out, |o, l| (#m, #f));
+                    for (l, out) in self.out.iter_mut().enumerate() {
+                        *out = (#m, #f);
+                    }
                 }
             }
             #krate::lanes::run_widest(Kernel { model: self, s, out })
