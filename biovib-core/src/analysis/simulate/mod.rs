@@ -831,12 +831,10 @@ pub fn simulate_dyn(
         .min(1 << 20);
     let (n, nc) = (model.dof(), model.constraint_count());
     let mut t = Vec::with_capacity(samples);
-    let (mut q, mut qd, mut qdd) = (
-        Rows::with_capacity(n, samples),
-        Rows::with_capacity(n, samples),
-        Rows::with_capacity(n, samples),
-    );
-    let mut multipliers = Rows::with_capacity(nc, samples);
+    // The rows of a quantity likewise, up to 2²⁴ values (128 MiB) each.
+    let rows = |width: usize| Rows::with_capacity(width, samples.min((1 << 24) / width.max(1)));
+    let (mut q, mut qd, mut qdd) = (rows(n), rows(n), rows(n));
+    let mut multipliers = rows(nc);
     let summary = simulate_into(
         model,
         inputs,

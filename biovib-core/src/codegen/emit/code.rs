@@ -65,8 +65,8 @@ pub fn lane_safe(tape: &Tape) -> bool {
     })
 }
 
-/// [`tape_code`] with the constants written by `constant` (`Lanes::splat(c)` for the batched
-/// evaluation) and the sines and cosines as `trig` says.
+/// [`tape_code`] with the constants written by `constant` (`Lanes::splat_in(isa, c)` for the
+/// batched evaluation) and the sines and cosines as `trig` says.
 pub fn tape_code_with(
     tape: &Tape,
     load: &dyn Fn(Sym) -> TokenStream,

@@ -299,8 +299,8 @@ pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream 
 
 /// `mass_and_forcing_lanes`: the joint tape of M and f on `Lanes` of the instruction set
 /// `run_widest` gives the kernel (AVX2's vectors where the processor has them), one state per
-/// lane. Each load is gathered (or, for a parameter, splat) once before the tape; a tape that is not
-/// [`lane_safe`] keeps the trait's state-by-state default.
+/// lane. Each load is gathered (or, for a parameter, splat) once before the tape; a tape that
+/// is not [`lane_safe`] keeps the trait's state-by-state default.
 fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
     let tape = &lowered.mass_and_forcing;
     if !lane_safe(tape) {
