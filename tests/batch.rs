@@ -52,6 +52,12 @@ where
 {
     let mut batch = vec![(SMatrix::<f64, N, N>::zeros(), SVector::<f64, N>::zeros()); states.len()];
     model.mass_and_forcing_batch(states, &mut batch).unwrap();
+    // One group through the single-group call gives what the batch gives it.
+    if let Some(group) = states.first_chunk::<{ biovib_core::lanes::LANES }>() {
+        let mut out = [(SMatrix::zeros(), SVector::zeros()); biovib_core::lanes::LANES];
+        model.mass_and_forcing_lanes(group, &mut out);
+        assert_eq!(out[..], batch[..biovib_core::lanes::LANES]);
+    }
     let scalar: Vec<_> = states.iter().map(|s| model.mass_and_forcing(s)).collect();
     let scale_m = scalar
         .iter()

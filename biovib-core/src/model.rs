@@ -10,7 +10,7 @@ use nalgebra::{
 };
 
 use crate::equations::EquationText;
-use crate::lanes::LANES;
+use crate::lanes::{Isa, LANES, LaneKernel, run_widest};
 
 /// Where a model is evaluated: time, coordinates, velocities and the inputs with their first
 /// two derivatives. SI units throughout (m or rad, m/s or rad/s, …, s).
@@ -568,7 +568,28 @@ pub trait Lagrangian<const N: usize, const NU: usize>:
         &self,
         s: &[State<N, NU>; LANES],
         out: &mut [(SMatrix<f64, N, N>, SVector<f64, N>); LANES],
-    ) {
+    ) where
+        Self: Sized,
+    {
+        self.mass_and_forcing_batch(s, out)
+            .expect("a group and its outputs have the same length");
+    }
+
+    /// [`mass_and_forcing_lanes`](Self::mass_and_forcing_lanes) on the instruction set `isa`
+    /// (what generated models implement): for callers already running inside
+    /// [`run_widest`](crate::lanes::run_widest), such as
+    /// [`mass_and_forcing_batch`](Self::mass_and_forcing_batch), which chooses the
+    /// instruction set once for all its groups. This default evaluates the states one by one.
+    #[inline(always)]
+    fn mass_and_forcing_lanes_on<I: Isa>(
+        &self,
+        isa: I,
+        s: &[State<N, NU>; LANES],
+        out: &mut [(SMatrix<f64, N, N>, SVector<f64, N>); LANES],
+    ) where
+        Self: Sized,
+    {
+        let _ = isa;
         for (s, out) in s.iter().zip(out) {
             *out = self.mass_and_forcing(s);
         }
@@ -577,12 +598,16 @@ pub trait Lagrangian<const N: usize, const NU: usize>:
     /// M and f at every state of `states`, into `out` of the same length: groups of
     /// [`LANES`] through [`mass_and_forcing_lanes`](Self::mass_and_forcing_lanes), the rest
     /// one by one. For many states with one set of parameters (ensembles, grids, sampled
-    /// trajectories) this is the faster path.
+    /// trajectories) this is the faster path. The instruction set is chosen once for the
+    /// whole batch (see [`run_widest`](crate::lanes::run_widest)).
     fn mass_and_forcing_batch(
         &self,
         states: &[State<N, NU>],
         out: &mut [(SMatrix<f64, N, N>, SVector<f64, N>)],
-    ) -> Result<(), ModelError> {
+    ) -> Result<(), ModelError>
+    where
+        Self: Sized,
+    {
         if out.len() != states.len() {
             return Err(ModelError::WrongLength {
                 what: "the batch's outputs",
@@ -590,14 +615,30 @@ pub trait Lagrangian<const N: usize, const NU: usize>:
                 got: out.len(),
             });
         }
-        let (groups, rest) = states.as_chunks::<LANES>();
-        let (out_groups, out_rest) = out.as_chunks_mut::<LANES>();
-        for (s, out) in groups.iter().zip(out_groups) {
-            self.mass_and_forcing_lanes(s, out);
+        struct Batch<'a, M, const N: usize, const NU: usize> {
+            model: &'a M,
+            states: &'a [State<N, NU>],
+            out: &'a mut [(SMatrix<f64, N, N>, SVector<f64, N>)],
         }
-        for (s, out) in rest.iter().zip(out_rest) {
-            *out = self.mass_and_forcing(s);
+        impl<M: Lagrangian<N, NU>, const N: usize, const NU: usize> LaneKernel for Batch<'_, M, N, NU> {
+            type Output = ();
+            #[inline(always)]
+            fn run<I: Isa>(self, isa: I) {
+                let (groups, rest) = self.states.as_chunks::<LANES>();
+                let (out_groups, out_rest) = self.out.as_chunks_mut::<LANES>();
+                for (s, out) in groups.iter().zip(out_groups) {
+                    self.model.mass_and_forcing_lanes_on(isa, s, out);
+                }
+                for (s, out) in rest.iter().zip(out_rest) {
+                    *out = self.model.mass_and_forcing(s);
+                }
+            }
         }
+        run_widest(Batch {
+            model: self,
+            states,
+            out,
+        });
         Ok(())
     }
 

@@ -297,8 +297,8 @@ pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream 
     }
 }
 
-/// `mass_and_forcing_lanes`: the joint tape of M and f on `Lanes` of the instruction set
-/// `run_widest` gives the kernel (AVX2's vectors where the processor has them), one state per
+/// `mass_and_forcing_lanes_on`: the joint tape of M and f on `Lanes` of the instruction set
+/// it is given (AVX2's vectors inside `run_widest` where the processor has them), one state per
 /// lane. Each load is gathered (or, for a parameter, splat) once before the tape; a tape that
 /// is not [`lane_safe`] keeps the trait's state-by-state default.
 fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
@@ -349,31 +349,20 @@ fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
         #krate::nalgebra::SVector<f64, #nl>,
     ));
     quote! {
-        #[inline]
-        fn mass_and_forcing_lanes(
+        #[inline(always)]
+        fn mass_and_forcing_lanes_on<I: #krate::lanes::Isa>(
             &self,
+            isa: I,
             s: &[#state; #krate::lanes::LANES],
             out: &mut [#pair; #krate::lanes::LANES],
         ) {
-            struct Kernel<'a> {
-                model: &'a Model,
-                s: &'a [#state; #krate::lanes::LANES],
-                out: &'a mut [#pair; #krate::lanes::LANES],
+            let p = &self.params;
+            #(#gathers)*
+            #(#stmts)*
+            let o: [[f64; #krate::lanes::LANES]; #count] = [#(#outs.to_array()),*];
+            for (l, out) in out.iter_mut().enumerate() {
+                *out = (#m, #f);
             }
-            impl #krate::lanes::LaneKernel for Kernel<'_> {
-                type Output = ();
-                #[inline(always)]
-                fn run<I: #krate::lanes::Isa>(self, isa: I) {
-                    let (p, s) = (&self.model.params, self.s);
-                    #(#gathers)*
-                    #(#stmts)*
-                    let o: [[f64; #krate::lanes::LANES]; #count] = [#(#outs.to_array()),*];
-                    for (l, out) in self.out.iter_mut().enumerate() {
-                        *out = (#m, #f);
-                    }
-                }
-            }
-            #krate::lanes::run_widest(Kernel { model: self, s, out })
         }
     }
 }
