@@ -46,7 +46,7 @@ pub fn tape_code(
     load: &dyn Fn(Sym) -> TokenStream,
     lanes: &TokenStream,
 ) -> (Vec<TokenStream>, Vec<TokenStream>) {
-    tape_code_with(tape, load, &float_literal, Trig::InLanes(lanes))
+    tape_code_with(tape, load, &float_literal, Trig::InLanes(lanes), None)
 }
 
 /// True when every instruction of `tape` has a form on `biovib_core::lanes::Lanes`: no
@@ -65,13 +65,19 @@ pub fn lane_safe(tape: &Tape) -> bool {
     })
 }
 
+/// The statement that stores output `k` of a tape, given the expression of its value.
+pub type OutputWriter<'a> = &'a dyn Fn(usize, &TokenStream) -> TokenStream;
+
 /// [`tape_code`] with the constants written by `constant` (`Lanes::splat_in(isa, c)` for the
-/// batched evaluation) and the sines and cosines as `trig` says.
+/// batched evaluation) and the sines and cosines as `trig` says. With `at_output`, the
+/// statement `at_output(k, value)` follows the one that computes output `k` (outputs that are
+/// constants or loads come first), so that each output can be stored as soon as it is known.
 pub fn tape_code_with(
     tape: &Tape,
     load: &dyn Fn(Sym) -> TokenStream,
     constant: &dyn Fn(f64) -> TokenStream,
     trig: Trig,
+    at_output: Option<OutputWriter>,
 ) -> (Vec<TokenStream>, Vec<TokenStream>) {
     let in_lanes = match trig {
         Trig::InLanes(_) => arguments_without_calls(tape),
@@ -84,7 +90,7 @@ pub fn tape_code_with(
     let sin_to_cos: HashMap<usize, usize> = cos_to_sin.iter().map(|(&c, &s)| (s, c)).collect();
     let mut operand: Vec<TokenStream> = Vec::with_capacity(tape.ops.len());
     // Each instruction's temporaries and its assignment, with the instruction's position.
-    let mut assignments: Vec<(usize, Vec<proc_macro2::Ident>, TokenStream)> = Vec::new();
+    let mut assignments: Vec<(usize, Vec<usize>, TokenStream)> = Vec::new();
     for (i, op) in tape.ops.iter().enumerate() {
         let t = format_ident!("t{}", i);
         let o = |s: usize| operand[s].clone();
@@ -120,11 +126,7 @@ pub fn tape_code_with(
                         Trig::InLanes(lanes) => quote!(#lanes::sin_cos(#x)),
                         Trig::PerArgument => quote!(#x.sin_cos()),
                     };
-                    assignments.push((
-                        i,
-                        vec![ts.clone(), tc.clone()],
-                        quote!((#ts, #tc) = #call;),
-                    ));
+                    assignments.push((i, vec![sin, cos], quote!((#ts, #tc) = #call;)));
                 }
                 operand.push(quote!(#t));
                 continue;
@@ -214,7 +216,7 @@ pub fn tape_code_with(
                 quote!(if #c { #a } else { #b })
             }
         };
-        assignments.push((i, vec![t.clone()], quote!(#t = #rhs;)));
+        assignments.push((i, vec![i], quote!(#t = #rhs;)));
         operand.push(quote!(#t));
     }
     // What the lanes' arguments need comes first, then the lanes, then the other library calls
@@ -237,10 +239,38 @@ pub fn tape_code_with(
     ordered.extend(calls);
     ordered.extend(rest);
     let mut stmts = Vec::with_capacity(ordered.len() + ordered.len() / 64 + 1);
+    // The outputs each slot is, for `at_output`; those no statement computes (constants and
+    // loads) are written first.
+    let mut outputs_of: HashMap<usize, Vec<usize>> = HashMap::new();
+    for (k, &slot) in tape.outputs.iter().enumerate() {
+        outputs_of.entry(slot).or_default().push(k);
+    }
+    if let Some(at_output) = at_output {
+        let computed: std::collections::HashSet<usize> = ordered
+            .iter()
+            .flat_map(|(_, slots, _)| slots.iter().copied())
+            .collect();
+        for (k, &slot) in tape.outputs.iter().enumerate() {
+            if !computed.contains(&slot) {
+                stmts.push(at_output(k, &operand[slot]));
+            }
+        }
+    }
     for group in ordered.chunks(DECLARATION_GROUP) {
-        let names = group.iter().flat_map(|(_, names, _)| names);
+        let names = group
+            .iter()
+            .flat_map(|(_, slots, _)| slots.iter().map(|s| format_ident!("t{}", s)));
         stmts.push(quote!(let (#(#names,)*);));
-        stmts.extend(group.iter().map(|(_, _, assignment)| assignment.clone()));
+        for (_, slots, assignment) in group {
+            stmts.push(assignment.clone());
+            if let Some(at_output) = at_output {
+                for slot in slots {
+                    for &k in outputs_of.get(slot).into_iter().flatten() {
+                        stmts.push(at_output(k, &operand[*slot]));
+                    }
+                }
+            }
+        }
     }
     let outputs = tape.outputs.iter().map(|&s| operand[s].clone()).collect();
     (stmts, outputs)
@@ -252,13 +282,13 @@ fn lanes_statement(
     lanes: &TokenStream,
     chunk: &[(usize, Vec<(usize, bool)>)],
     operand: &[TokenStream],
-) -> (usize, Vec<proc_macro2::Ident>, TokenStream) {
+) -> (usize, Vec<usize>, TokenStream) {
     let padding = crate::lanes::LANES - chunk.len();
     let arguments = chunk
         .iter()
         .map(|(x, _)| operand[*x].clone())
         .chain(std::iter::repeat_n(quote!(0.0), padding));
-    let mut names = Vec::new();
+    let mut slots = Vec::new();
     let mut writes = Vec::new();
     for (lane, (_, uses)) in chunk.iter().enumerate() {
         let lane = crate::codegen::tokens::usize_lit(lane);
@@ -266,7 +296,7 @@ fn lanes_statement(
             let t = format_ident!("t{}", i);
             let values = if is_sine { quote!(s) } else { quote!(c) };
             writes.push(quote!(#t = #values[#lane];));
-            names.push(t);
+            slots.push(i);
         }
     }
     let statement = quote!({
@@ -275,7 +305,7 @@ fn lanes_statement(
         #(#writes)*
     });
     // The position only sorts the assignments, which are already in order here.
-    (0, names, statement)
+    (0, slots, statement)
 }
 
 /// Marks the slots whose value needs no library call: the arguments of sines and cosines that

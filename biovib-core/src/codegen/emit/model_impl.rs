@@ -327,21 +327,37 @@ fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
         let v = float_literal(v);
         quote!(#lanes::splat_in(isa, #v))
     };
-    let (stmts, outs) = tape_code_with(
+    let n = lowered.n;
+    let upper = lowered.upper_len();
+    // Where each output goes in a state's (M, f): the upper triangle's entries to both halves.
+    let mut places: Vec<Vec<TokenStream>> = vec![Vec::new(); upper + n];
+    for i in 0..n {
+        for j in 0..n {
+            let (il, jl) = (usize_lit(i), usize_lit(j));
+            places[lowered.upper_index(i, j)].push(quote!(.0[(#il, #jl)]));
+        }
+        let il = usize_lit(i);
+        places[upper + i].push(quote!(.1[#il]));
+    }
+    // Each output is written to the states' results as soon as it is computed: held to the end
+    // of the tape instead, every output of a long tape would be spilled and reloaded.
+    let write = |k: usize, value: &TokenStream| {
+        let lanes = (0..crate::lanes::LANES).map(|l| {
+            let (ll, places) = (usize_lit(l), &places[k]);
+            quote!(#(out[#ll]#places = v[#ll];)*)
+        });
+        quote!({
+            let v = #value.to_array();
+            #(#lanes)*
+        })
+    };
+    let (stmts, _) = tape_code_with(
         tape,
         &|s| name(s).into_token_stream(),
         &splat,
         Trig::PerArgument,
+        Some(&write),
     );
-    let n = lowered.n;
-    let upper = lowered.upper_len();
-    let at = |k: usize| {
-        let k = usize_lit(k);
-        quote!(o[#k][l])
-    };
-    let m = matrix(krate, n, n, &|i, j| at(lowered.upper_index(i, j)));
-    let f = matrix(krate, n, 1, &|i, _| at(upper + i));
-    let count = usize_lit(outs.len());
     let (nl, nul) = (usize_lit(n), usize_lit(lowered.nu));
     let state = quote!(#krate::State<#nl, #nul>);
     let pair = quote!((
@@ -359,10 +375,6 @@ fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
             let p = &self.params;
             #(#gathers)*
             #(#stmts)*
-            let o: [[f64; #krate::lanes::LANES]; #count] = [#(#outs.to_array()),*];
-            for (l, out) in out.iter_mut().enumerate() {
-                *out = (#m, #f);
-            }
         }
     }
 }
