@@ -577,7 +577,7 @@ pub trait Lagrangian<const N: usize, const NU: usize>:
 
     /// [`mass_and_forcing_lanes`](Self::mass_and_forcing_lanes) on the instruction set `isa`
     /// (what generated models implement): for callers already running inside
-    /// [`run_widest`](crate::lanes::run_widest), such as
+    /// [`run_widest`], such as
     /// [`mass_and_forcing_batch`](Self::mass_and_forcing_batch), which chooses the
     /// instruction set once for all its groups. This default evaluates the states one by one.
     #[inline(always)]
@@ -599,7 +599,7 @@ pub trait Lagrangian<const N: usize, const NU: usize>:
     /// [`LANES`] through [`mass_and_forcing_lanes`](Self::mass_and_forcing_lanes), the rest
     /// one by one. For many states with one set of parameters (ensembles, grids, sampled
     /// trajectories) this is the faster path. The instruction set is chosen once for the
-    /// whole batch (see [`run_widest`](crate::lanes::run_widest)).
+    /// whole batch (see [`run_widest`]).
     fn mass_and_forcing_batch(
         &self,
         states: &[State<N, NU>],

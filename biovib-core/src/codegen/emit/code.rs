@@ -36,7 +36,7 @@ pub enum Trig<'a> {
 /// `sin` and `cos` of one argument become one call of the module's scalar `sin_cos`, the same
 /// polynomial. The values are within one unit in the last place of the library's.
 ///
-/// The temporaries are declared [`DECLARATION_GROUP`] at a time (`let (t0, t1, …);`, then
+/// The temporaries are declared `DECLARATION_GROUP` (128) at a time (`let (t0, t1, …);`, then
 /// `t0 = …;`) rather than one `let` each: every `let` opens a lexical scope nested in the
 /// previous one, and with debug info LLVM's DWARF writer recurses through that nesting — a
 /// tape of some ten thousand instructions (the three-dimensional knee) overflows rustc's
