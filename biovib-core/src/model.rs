@@ -557,13 +557,9 @@ pub trait Lagrangian<const N: usize, const NU: usize>:
     /// M and f together, sharing their common subexpressions.
     fn mass_and_forcing(&self, s: &State<N, NU>) -> (SMatrix<f64, N, N>, SVector<f64, N>);
 
-    /// [`mass_and_forcing`](Self::mass_and_forcing) at [`LANES`] states at once, into `out`.
-    ///
-    /// Generated models evaluate their tape on [`Lanes`](crate::lanes::Lanes) (SIMD
-    /// arithmetic and a vectorised sine and cosine), giving the scalar call's results bit for
-    /// bit: the scalar call takes its sines and cosines from the same polynomial
-    /// ([`lanes::sin_cos`](crate::lanes::sin_cos)). A tape with comparisons or selections, and
-    /// this default, evaluate the states one by one.
+    /// [`mass_and_forcing`](Self::mass_and_forcing) at [`LANES`] states at once, into `out`:
+    /// [`mass_and_forcing_lanes_on`](Self::mass_and_forcing_lanes_on) on the widest
+    /// instruction set the processor has (see [`run_widest`]).
     fn mass_and_forcing_lanes(
         &self,
         s: &[State<N, NU>; LANES],
@@ -571,35 +567,41 @@ pub trait Lagrangian<const N: usize, const NU: usize>:
     ) where
         Self: Sized,
     {
-        self.mass_and_forcing_batch(s, out)
-            .expect("a group and its outputs have the same length");
+        run_widest(Batch {
+            model: self,
+            states: s,
+            out,
+        });
     }
 
-    /// [`mass_and_forcing_lanes`](Self::mass_and_forcing_lanes) on the instruction set `isa`
-    /// (what generated models implement): for callers already running inside
-    /// [`run_widest`], such as
-    /// [`mass_and_forcing_batch`](Self::mass_and_forcing_batch), which chooses the
-    /// instruction set once for all its groups. This default evaluates the states one by one.
+    /// M and f at [`LANES`] states on the instruction set `isa`, for callers already running
+    /// inside [`run_widest`] (such as [`mass_and_forcing_batch`](Self::mass_and_forcing_batch),
+    /// which chooses the instruction set once for all its groups).
+    ///
+    /// Generated models evaluate their tape on [`Lanes`](crate::lanes::Lanes) of `isa` (SIMD
+    /// arithmetic and a vectorised sine and cosine), giving the scalar call's results bit for
+    /// bit: the scalar call takes its sines and cosines from the same polynomial
+    /// ([`lanes::sin_cos`](crate::lanes::sin_cos)). A tape with comparisons or selections, and
+    /// this default, evaluate the states one by one.
     #[inline(always)]
     fn mass_and_forcing_lanes_on<I: Isa>(
         &self,
-        isa: I,
+        _isa: I,
         s: &[State<N, NU>; LANES],
         out: &mut [(SMatrix<f64, N, N>, SVector<f64, N>); LANES],
     ) where
         Self: Sized,
     {
-        let _ = isa;
         for (s, out) in s.iter().zip(out) {
             *out = self.mass_and_forcing(s);
         }
     }
 
     /// M and f at every state of `states`, into `out` of the same length: groups of
-    /// [`LANES`] through [`mass_and_forcing_lanes`](Self::mass_and_forcing_lanes), the rest
-    /// one by one. For many states with one set of parameters (ensembles, grids, sampled
-    /// trajectories) this is the faster path. The instruction set is chosen once for the
-    /// whole batch (see [`run_widest`]).
+    /// [`LANES`] through [`mass_and_forcing_lanes_on`](Self::mass_and_forcing_lanes_on), the
+    /// rest one by one, the instruction set chosen once for the whole batch (see
+    /// [`run_widest`]). For many states with one set of parameters (ensembles, grids, sampled
+    /// trajectories) this is the faster path.
     fn mass_and_forcing_batch(
         &self,
         states: &[State<N, NU>],
@@ -614,25 +616,6 @@ pub trait Lagrangian<const N: usize, const NU: usize>:
                 expected: states.len(),
                 got: out.len(),
             });
-        }
-        struct Batch<'a, M, const N: usize, const NU: usize> {
-            model: &'a M,
-            states: &'a [State<N, NU>],
-            out: &'a mut [(SMatrix<f64, N, N>, SVector<f64, N>)],
-        }
-        impl<M: Lagrangian<N, NU>, const N: usize, const NU: usize> LaneKernel for Batch<'_, M, N, NU> {
-            type Output = ();
-            #[inline(always)]
-            fn run<I: Isa>(self, isa: I) {
-                let (groups, rest) = self.states.as_chunks::<LANES>();
-                let (out_groups, out_rest) = self.out.as_chunks_mut::<LANES>();
-                for (s, out) in groups.iter().zip(out_groups) {
-                    self.model.mass_and_forcing_lanes_on(isa, s, out);
-                }
-                for (s, out) in rest.iter().zip(out_rest) {
-                    *out = self.model.mass_and_forcing(s);
-                }
-            }
         }
         run_widest(Batch {
             model: self,
@@ -730,5 +713,30 @@ pub(crate) fn dynamic_state<const N: usize, const NU: usize>(
         u: s.u.as_slice().to_vec(),
         ud: s.ud.as_slice().to_vec(),
         udd: s.udd.as_slice().to_vec(),
+    }
+}
+
+/// M and f at states of one model, groups of [`LANES`] through
+/// [`Lagrangian::mass_and_forcing_lanes_on`] and the rest one by one: the kernel of
+/// [`Lagrangian::mass_and_forcing_batch`] and of [`Lagrangian::mass_and_forcing_lanes`].
+struct Batch<'a, M, const N: usize, const NU: usize> {
+    model: &'a M,
+    states: &'a [State<N, NU>],
+    out: &'a mut [(SMatrix<f64, N, N>, SVector<f64, N>)],
+}
+
+impl<M: Lagrangian<N, NU>, const N: usize, const NU: usize> LaneKernel for Batch<'_, M, N, NU> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<I: Isa>(self, isa: I) {
+        let (groups, rest) = self.states.as_chunks::<LANES>();
+        let (out_groups, out_rest) = self.out.as_chunks_mut::<LANES>();
+        for (s, out) in groups.iter().zip(out_groups) {
+            self.model.mass_and_forcing_lanes_on(isa, s, out);
+        }
+        for (s, out) in rest.iter().zip(out_rest) {
+            *out = self.model.mass_and_forcing(s);
+        }
     }
 }

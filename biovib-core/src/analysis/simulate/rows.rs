@@ -18,7 +18,7 @@ pub struct Rows {
 
 impl Rows {
     /// No rows yet, of `width` entries each, with room for `rows` of them.
-    pub fn with_capacity(width: usize, rows: usize) -> Rows {
+    pub(crate) fn with_capacity(width: usize, rows: usize) -> Rows {
         Rows {
             values: Vec::with_capacity(width.saturating_mul(rows)),
             width,

@@ -239,19 +239,14 @@ pub fn tape_code_with(
     ordered.extend(calls);
     ordered.extend(rest);
     let mut stmts = Vec::with_capacity(ordered.len() + ordered.len() / 64 + 1);
-    // The outputs each slot is, for `at_output`; those no statement computes (constants and
-    // loads) are written first.
+    // With `at_output`, each output's statement follows the one that computes it; outputs that
+    // no statement computes (constants and loads) come first.
     let mut outputs_of: HashMap<usize, Vec<usize>> = HashMap::new();
-    for (k, &slot) in tape.outputs.iter().enumerate() {
-        outputs_of.entry(slot).or_default().push(k);
-    }
     if let Some(at_output) = at_output {
-        let computed: std::collections::HashSet<usize> = ordered
-            .iter()
-            .flat_map(|(_, slots, _)| slots.iter().copied())
-            .collect();
         for (k, &slot) in tape.outputs.iter().enumerate() {
-            if !computed.contains(&slot) {
+            if tape.ops[slot].is_work() {
+                outputs_of.entry(slot).or_default().push(k);
+            } else {
                 stmts.push(at_output(k, &operand[slot]));
             }
         }
@@ -391,6 +386,45 @@ mod tests {
             "{code}"
         );
         assert_eq!(code.matches("0.0").count(), 2, "{code}");
+    }
+
+    #[test]
+    fn each_output_is_written_right_after_it_is_computed() {
+        let mut a = Arena::new();
+        let s = a.declare("x", SymbolKind::Free).unwrap();
+        let x = a.sym(s);
+        let square = a.mul([x, x]);
+        let sum = a.add([square, x]);
+        let two = a.num(2.0);
+        let tape = Tape::build_unfactored(&mut a, &[sum, two, square]);
+        let (stmts, _) = tape_code_with(
+            &tape,
+            &|_| quote!(x),
+            &float_literal,
+            Trig::PerArgument,
+            Some(&|k, value| {
+                let k = format_ident!("out{}", k);
+                quote!(#k = #value;)
+            }),
+        );
+        let code: Vec<String> = stmts.iter().map(|s| s.to_string()).collect();
+        // The constant first; each computed output right after its statement, the square
+        // (which the sum needs) before the sum.
+        let at = |text: &str| {
+            code.iter()
+                .position(|s| s.starts_with(text))
+                .unwrap_or_else(|| panic!("{text} in {code:?}"))
+        };
+        assert_eq!(at("out1 = 2f64"), 0, "{code:?}");
+        for k in [0, 2] {
+            let slot = tape.outputs[k];
+            assert_eq!(
+                at(&format!("out{k} = t{slot} ;")),
+                at(&format!("t{slot} =")) + 1
+            );
+        }
+        assert!(at("out0 =") > at("out2 ="), "{code:?}");
+        assert_eq!(code.iter().filter(|s| s.contains("out")).count(), 3);
     }
 
     #[test]
