@@ -1,17 +1,70 @@
 //! Layer 2: generated code = tape interpreter = automatic differentiation, on the elbow and on
 //! a test model that uses the whole model language; and the generic twin of the energies
-//! equals the plain-Rust energy functions.
+//! equals the plain-Rust energy functions. The 16-link chain is beyond
+//! `SYMBOLIC_LINEARIZATION_LIMIT`: its linearisation is differentiated from the tapes at run
+//! time, and checked the same way.
 
+#[macro_use]
 mod common;
 
 use biovib::testing::oracle::{self, LinVar, Point, relative_error, relative_error_at_scale};
 use biovib_core::lagrange::System;
 use biovib_core::symbolic::{Sym, Tape};
 use biovib_core::{Energies, Lagrangian, State};
+use biovib_macros::lagrangian;
 use common::test_models::{test_chain, test_chain_params};
 use models::elbow_2dof;
 use nalgebra::SVector;
 use proptest::prelude::*;
+
+pendulum_chain!(chain16, 16);
+
+/// A double pendulum on a support moving horizontally (u), whose inertia the input modulates:
+/// linearised by forward-mode differentiation whatever its size, so that the generated
+/// run-time path is checked with inputs too (B, F_u and an M that depends on u).
+#[lagrangian(linearize = forward)]
+#[allow(dead_code)] // the plain-Rust energies are read by the macro only
+mod forward_pendulum {
+    pub struct Params {
+        pub m: [f64; 2],
+        pub l: [f64; 2],
+        pub k: f64,
+        pub c: f64,
+        pub eps: f64,
+        pub g: f64,
+    }
+
+    pub struct Coords {
+        pub th: [f64; 2],
+    }
+
+    pub struct Inputs {
+        pub u: f64,
+    }
+
+    pub fn kinetic(p: &Params, q: &Coords, v: &Coords, u: &Inputs, du: &Inputs) -> f64 {
+        let mut vx = du.u;
+        let mut vy = 0.0;
+        let mut t = 0.0;
+        for i in 0..2 {
+            vx += p.l[i] * q.th[i].cos() * v.th[i];
+            vy += p.l[i] * q.th[i].sin() * v.th[i];
+            t += 0.5 * p.m[i] * (1.0 + p.eps * u.u * u.u) * (vx * vx + vy * vy);
+        }
+        t
+    }
+
+    pub fn potential(p: &Params, q: &Coords) -> f64 {
+        let h = -p.l[0] * q.th[0].cos();
+        p.m[0] * p.g * h
+            + p.m[1] * p.g * (h - p.l[1] * q.th[1].cos())
+            + 0.5 * p.k * (q.th[1] - q.th[0]).powi(2)
+    }
+
+    pub fn dissipation(p: &Params, v: &Coords, du: &Inputs) -> f64 {
+        0.5 * p.c * (v.th[0] - du.u).powi(2)
+    }
+}
 
 /// Values of the equations' symbols at a state (with q̈).
 fn symbol_values<const N: usize, const NU: usize>(
@@ -301,6 +354,23 @@ proptest! {
     }
 
     #[test]
+    fn forward_linearized_pendulum_three_ways(
+        q in prop::collection::vec(-3.2f64..3.2, 2),
+        qd in prop::collection::vec(-10.0f64..10.0, 2),
+        u in prop::array::uniform3(-1.0f64..1.0),
+    ) {
+        let model = forward_pendulum::Model::new(forward_pendulum::Params {
+            m: [1.2, 0.7],
+            l: [0.4, 0.3],
+            k: 3.0,
+            c: 0.8,
+            eps: 0.5,
+            g: 9.81,
+        });
+        check(&model, &state::<2, 1>(&q, &qd, [u[0] * 0.5, u[1] * 2.0, u[2] * 30.0], 0.0));
+    }
+
+    #[test]
     fn generic_twin_equals_the_plain_rust_energies(
         q in prop::array::uniform2(-3.2f64..3.2),
         qd in prop::array::uniform2(-20.0f64..20.0),
@@ -415,5 +485,25 @@ fn the_testing_oracle_agrees_on_the_seed_models() {
         );
         let worst = check_with_oracle(&knee, &s).unwrap();
         worst.assert_within(1e-12);
+    }
+}
+
+proptest! {
+    // Each case takes seconds of the oracle's dual numbers in 16 coordinates.
+    #![proptest_config(ProptestConfig::with_cases(4))]
+
+    #[test]
+    fn sixteen_link_chain_three_ways(
+        q in prop::collection::vec(-0.6f64..0.6, 16),
+        qd in prop::collection::vec(-3.0f64..3.0, 16),
+    ) {
+        let model = chain16::Model::new(chain16::Params {
+            m: std::array::from_fn(|i| 1.0 + 0.1 * i as f64),
+            l: std::array::from_fn(|i| 0.3 - 0.01 * i as f64),
+            k: [10.0; 16],
+            c: [0.5; 16],
+            g: 9.81,
+        });
+        check(&model, &state::<16, 0>(&q, &qd, [0.0; 3], 0.0));
     }
 }

@@ -8,13 +8,13 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Dyn};
 
 use crate::analysis::copy_out;
 use crate::analysis::{DynModel, DynState};
 use crate::codegen::{Compiled, FieldGroup, compile, first_paragraph};
 use crate::equations::{EquationRoots, EquationText};
-use crate::lagrange::{LINEARIZATION_BLOCKS, Lowered};
+use crate::lagrange::{Differentiated, LinearizationMethod, Lowered, SymbolValues};
 use crate::model::{
     ConstraintForceJacobians, ConstraintValues, LinearSystem, ModelError, OutputValues, ParamField,
     Structure,
@@ -103,7 +103,8 @@ struct Tapes {
     mass_and_forcing: Tape,
     forcing: Tape,
     input_forces: Tape,
-    linearization: Tape,
+    /// `None`: differentiated at run time from `mass_and_forcing` and `input_forces`.
+    linearization: Option<Tape>,
     constraints: Tape,
     constraint_forces: Tape,
     outputs: Tape,
@@ -126,7 +127,7 @@ impl Tapes {
             mass_and_forcing: fold(&l.mass_and_forcing),
             forcing: fold(&l.forcing),
             input_forces: fold(&l.input_forces),
-            linearization: fold(&l.linearization),
+            linearization: l.linearization.as_ref().map(fold),
             constraints: fold(&l.constraints),
             constraint_forces: fold(&l.constraint_forces),
             outputs: fold(&l.outputs),
@@ -229,7 +230,12 @@ impl ModelFile {
 
 impl Definition {
     fn new(c: &mut Compiled) -> Definition {
-        let lowered = Lowered::build(&mut c.system, &c.equations, &c.rest);
+        let lowered = Lowered::build(
+            &mut c.system,
+            &c.equations,
+            &c.rest,
+            LinearizationMethod::Auto,
+        );
         let shown = c.equations.presented(&mut c.system.arena);
         let text = EquationText::write(
             &c.system.arena,
@@ -285,6 +291,26 @@ impl Interpreted {
         out
     }
 
+    /// The symbols' values at `s` with accelerations `qdd` and multipliers `lambda`.
+    fn values<'a>(
+        &'a self,
+        s: &'a DynState,
+        qdd: &'a [f64],
+        lambda: &'a [f64],
+    ) -> SymbolValues<'a> {
+        SymbolValues {
+            params: &self.params,
+            t: s.t,
+            q: &s.q,
+            qd: &s.qd,
+            qdd,
+            u: &s.u,
+            ud: &s.ud,
+            udd: &s.udd,
+            lambda,
+        }
+    }
+
     /// [`Interpreted::run`] into `out`, with the thread's scratch (no allocation once warm).
     fn run_into(&self, tape: &Tape, s: &DynState, qdd: &[f64], lambda: &[f64], out: &mut [f64]) {
         thread_local! {
@@ -296,18 +322,8 @@ impl Interpreted {
             let (values, scratch) = &mut *cell.borrow_mut();
             // Every symbol's value once, then plain loads.
             values.clear();
-            values.extend(d.kinds.iter().map(|kind| match *kind {
-                SymbolKind::Param(i) => self.params[i],
-                SymbolKind::Coord { index, order: 0 } => s.q[index],
-                SymbolKind::Coord { index, order: 1 } => s.qd[index],
-                SymbolKind::Coord { index, .. } => qdd.get(index).copied().unwrap_or(0.0),
-                SymbolKind::Input { index, order: 0 } => s.u[index],
-                SymbolKind::Input { index, order: 1 } => s.ud[index],
-                SymbolKind::Input { index, .. } => s.udd[index],
-                SymbolKind::Time => s.t,
-                SymbolKind::Multiplier(k) => lambda.get(k).copied().unwrap_or(0.0),
-                SymbolKind::Free => f64::NAN,
-            }));
+            let at = self.values(s, qdd, lambda);
+            values.extend(d.kinds.iter().map(|&kind| at.of(kind)));
             let values = &*values;
             tape.eval_into(&|sym| values[sym.index()], scratch, out);
         });
@@ -345,12 +361,6 @@ impl Interpreted {
             });
         }
         Ok(())
-    }
-
-    /// M from its upper triangle as the tape lays it out.
-    fn mass_of(&self, out: &[f64]) -> DMatrix<f64> {
-        let l = &self.definition.lowered;
-        DMatrix::from_fn(l.n, l.n, |i, j| out[l.upper_index(i, j)])
     }
 }
 
@@ -609,33 +619,18 @@ impl DynModel for Interpreted {
     fn linearize(&self, s: &DynState, qdd: &[f64]) -> Result<LinearSystem, ModelError> {
         self.check_with(s, qdd)?;
         let l = &self.definition.lowered;
-        let v = self.run(&self.tapes.linearization, s, qdd, &[]);
-        let mut offset = l.upper_len();
-        let mut blocks = Vec::with_capacity(LINEARIZATION_BLOCKS.len());
-        for (_, rows, cols) in LINEARIZATION_BLOCKS {
-            let (r, c) = l.shape(rows, cols);
-            let o = offset;
-            blocks.push(DMatrix::from_fn(r, c, |i, j| v[o + i * c + j]));
-            offset += r * c;
-        }
-        let mut b = blocks.into_iter();
-        let mut next = || b.next().expect("one matrix per block");
-        let lin = LinearSystem {
-            m: self.mass_of(&v),
-            c: next(),
-            k: next(),
-            b_u: next(),
-            b_ud: next(),
-            b_udd: next(),
-            f_q: next(),
-            f_qd: next(),
-            f_qdd: next(),
-            f_u: next(),
-            f_ud: next(),
-            f_udd: next(),
-            phi_q: DMatrix::zeros(0, l.n),
-            phi_u: DMatrix::zeros(0, l.nu),
+        let v = match &self.tapes.linearization {
+            Some(tape) => self.run(tape, s, qdd, &[]),
+            None => Differentiated {
+                n: l.n,
+                nu: l.nu,
+                mass_and_forcing: self.tapes.mass_and_forcing.view(),
+                input_forces: self.tapes.input_forces.view(),
+                kinds: &self.definition.kinds,
+            }
+            .linearization(&self.values(s, qdd, &[])),
         };
+        let lin = LinearSystem::from_layout(Dyn(l.n), Dyn(l.nu), &v);
         crate::analysis::linearize_with(self, s, qdd, lin)
     }
     fn boxed_clone(&self) -> Box<dyn DynModel> {

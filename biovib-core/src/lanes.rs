@@ -28,7 +28,7 @@
 pub const LANES: usize = 4;
 
 #[cfg(feature = "numerics")]
-pub use simd::Lanes;
+pub use simd::{Lanes, store_forcing, store_mass};
 
 /// The instruction set a [`LaneKernel`] runs on, as a token passed to it: [`Portable`]
 /// arithmetic on arrays, which any target compiles, or, on x86-64, [`Avx2`]'s vector
@@ -279,6 +279,8 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 mod simd {
     use std::ops::{Add, Div, Mul, Neg, Sub};
 
+    use nalgebra::{SMatrix, SVector};
+
     use super::{Isa, LANES, POLYNOMIAL_RANGE, Portable, sin_cos_reduced};
 
     /// [`LANES`] `f64` values, one per state of a batch, held as the instruction set `I` holds
@@ -442,6 +444,35 @@ mod simd {
         #[inline(always)]
         pub fn min(self, other: Self) -> Self {
             self.zip(other, f64::min)
+        }
+    }
+
+    /// A batch's results, one `(M, f)` per state (lane).
+    pub type BatchResults<const N: usize> = [(SMatrix<f64, N, N>, SVector<f64, N>); LANES];
+
+    /// Stores the lanes of `v` as `M[i][j]` and `M[j][i]` of each lane's state in `out`: how the
+    /// generated batched equations write an entry of M as soon as they have it. One call per
+    /// entry instead of a statement per lane and triangle keeps the generated code quick to
+    /// compile (indexing a matrix is a costly expression to type-check); inlined, it is the
+    /// same stores.
+    #[inline(always)]
+    pub fn store_mass<I: Isa, const N: usize>(
+        out: &mut BatchResults<N>,
+        i: usize,
+        j: usize,
+        v: Lanes<I>,
+    ) {
+        for (out, v) in out.iter_mut().zip(v.to_array()) {
+            out.0[(i, j)] = v;
+            out.0[(j, i)] = v;
+        }
+    }
+
+    /// Stores the lanes of `v` as `f[i]` of each lane's state in `out` (see [`store_mass`]).
+    #[inline(always)]
+    pub fn store_forcing<I: Isa, const N: usize>(out: &mut BatchResults<N>, i: usize, v: Lanes<I>) {
+        for (out, v) in out.iter_mut().zip(v.to_array()) {
+            out.1[i] = v;
         }
     }
 

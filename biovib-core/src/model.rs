@@ -153,6 +153,42 @@ where
         }
     }
 
+    /// The system from its values laid out as a model's linearisation tape computes them
+    /// (see [`Lowered`](crate::lagrange::Lowered)): M's upper triangle row by row, then C, K,
+    /// B_u, B_u̇, B_ü, F_q, F_q̇, F_q̈, F_u, F_u̇ and F_ü, each row by row; without constraints.
+    ///
+    /// # Panics
+    ///
+    /// If `values` is shorter than that layout (`n(n+1)/2 + 2n² + 6n·nu + 3nu²` values).
+    pub fn from_layout(n: N, nu: U, values: &[f64]) -> Self {
+        let (nn, nuu) = (n.value(), nu.value());
+        let upper = nn * (nn + 1) / 2;
+        let m =
+            OMatrix::from_fn_generic(n, n, |i, j| values[crate::lagrange::upper_index(nn, i, j)]);
+        let mut at = upper;
+        let mut block = |rows: usize, cols: usize| {
+            let from = at;
+            at += rows * cols;
+            move |i: usize, j: usize| values[from + i * cols + j]
+        };
+        LinearSystem {
+            m,
+            c: OMatrix::from_fn_generic(n, n, block(nn, nn)),
+            k: OMatrix::from_fn_generic(n, n, block(nn, nn)),
+            b_u: OMatrix::from_fn_generic(n, nu, block(nn, nuu)),
+            b_ud: OMatrix::from_fn_generic(n, nu, block(nn, nuu)),
+            b_udd: OMatrix::from_fn_generic(n, nu, block(nn, nuu)),
+            f_q: OMatrix::from_fn_generic(nu, n, block(nuu, nn)),
+            f_qd: OMatrix::from_fn_generic(nu, n, block(nuu, nn)),
+            f_qdd: OMatrix::from_fn_generic(nu, n, block(nuu, nn)),
+            f_u: OMatrix::from_fn_generic(nu, nu, block(nuu, nuu)),
+            f_ud: OMatrix::from_fn_generic(nu, nu, block(nuu, nuu)),
+            f_udd: OMatrix::from_fn_generic(nu, nu, block(nuu, nuu)),
+            phi_q: DMatrix::zeros(0, nn),
+            phi_u: DMatrix::zeros(0, nuu),
+        }
+    }
+
     /// Number of constraints.
     pub fn constraint_count(&self) -> usize {
         self.phi_q.nrows()

@@ -315,3 +315,33 @@ fn batched_equations_are_emitted_when_the_tape_has_a_lane_form() {
     assert!(code.contains("fn mass_and_forcing ("), "{code}");
     assert!(!code.contains("fn mass_and_forcing_lanes"));
 }
+
+/// `linearize = forward` emits the tapes of M, f and F_u as data for the run-time
+/// differentiation, `linearize = symbolic` the linearisation's code; without the option, the
+/// 8-link chain (below the limit) gets the symbolic form. A bad value or option is an error
+/// that names the choices.
+#[test]
+fn the_linearisation_method_follows_the_attribute() {
+    let chain = &sources()[2];
+    let with =
+        |attr: &str| expand(attr.parse().unwrap(), module_source(chain)).map(|c| c.to_string());
+    let forward = with("linearize = forward").unwrap();
+    assert!(forward.contains("static MASS_AND_FORCING"));
+    assert!(forward.contains("Differentiated"));
+    for attr in [
+        "",
+        "linearize = symbolic",
+        "crate = ::biovib_core, linearize = symbolic",
+    ] {
+        let symbolic = with(attr).unwrap();
+        assert!(!symbolic.contains("static MASS_AND_FORCING"), "{attr}");
+        assert!(!symbolic.contains("Differentiated"), "{attr}");
+    }
+    let bad = with("linearize = numeric").unwrap_err().to_string();
+    assert!(
+        bad.contains("`symbolic`") && bad.contains("`forward`"),
+        "{bad}"
+    );
+    let unknown = with("linearise = forward").unwrap_err().to_string();
+    assert!(unknown.contains("unknown option"), "{unknown}");
+}

@@ -18,7 +18,7 @@ pub use frontend::{
 };
 pub use tokens::float_literal;
 
-use crate::lagrange::{Equations, System};
+use crate::lagrange::{Equations, LinearizationMethod, System};
 use crate::symbolic::{CmpOp, Fun, Id, SymbolKind};
 
 /// Builds the model language's values as expressions in a [`System`]'s arena.
@@ -306,26 +306,59 @@ fn offending_term(source: &ModelSource) -> Option<syn::Expr> {
 
 /// The whole expansion of `#[lagrangian(attr)] item`.
 pub fn expand(attr: TokenStream, item: TokenStream) -> syn::Result<TokenStream> {
-    let krate = crate_path(attr)?;
+    let options = Options::parse(attr)?;
     let module: ItemMod = syn::parse2(item)?;
     let mut compiled = compile(&module)?;
-    Ok(emit::model(&mut compiled, &krate))
+    Ok(emit::model(
+        &mut compiled,
+        &options.krate,
+        options.linearization,
+    ))
 }
 
-/// `#[lagrangian]` or `#[lagrangian(crate = path::to::biovib_core)]`.
-fn crate_path(attr: TokenStream) -> syn::Result<syn::Path> {
-    let mut path: syn::Path = syn::parse_quote!(::biovib_core);
-    if attr.is_empty() {
-        return Ok(path);
-    }
-    let parser = syn::meta::parser(|meta| {
-        if meta.path.is_ident("crate") {
-            path = meta.value()?.parse()?;
-            Ok(())
-        } else {
-            Err(meta.error("unknown option; the only option is `crate = path::to::biovib_core`"))
+/// The attribute's options: `#[lagrangian]`, `#[lagrangian(crate = path::to::biovib_core)]`,
+/// `#[lagrangian(linearize = symbolic)]` or `linearize = forward` (see [`LinearizationMethod`]),
+/// separated by commas.
+struct Options {
+    krate: syn::Path,
+    linearization: LinearizationMethod,
+}
+
+impl Options {
+    fn parse(attr: TokenStream) -> syn::Result<Options> {
+        let mut options = Options {
+            krate: syn::parse_quote!(::biovib_core),
+            linearization: LinearizationMethod::Auto,
+        };
+        if attr.is_empty() {
+            return Ok(options);
         }
-    });
-    syn::parse::Parser::parse2(parser, attr)?;
-    Ok(path)
+        let parser = syn::meta::parser(|meta| {
+            if meta.path.is_ident("crate") {
+                options.krate = meta.value()?.parse()?;
+                Ok(())
+            } else if meta.path.is_ident("linearize") {
+                let how: syn::Ident = meta.value()?.parse()?;
+                options.linearization = match how.to_string().as_str() {
+                    "symbolic" => LinearizationMethod::Symbolic,
+                    "forward" => LinearizationMethod::Forward,
+                    _ => {
+                        return Err(syn::Error::new(
+                            how.span(),
+                            "`linearize` is `symbolic` (derived and compiled with the model) or \
+                             `forward` (differentiated from the equations' tape at run time)",
+                        ));
+                    }
+                };
+                Ok(())
+            } else {
+                Err(meta.error(
+                    "unknown option; the options are `crate = path::to::biovib_core` and \
+                     `linearize = symbolic` or `linearize = forward`",
+                ))
+            }
+        });
+        syn::parse::Parser::parse2(parser, attr)?;
+        Ok(options)
+    }
 }

@@ -1,6 +1,7 @@
 //! A derived model lowered into tapes: what the macro emits as Rust and what the interpreter of
 //! model files runs. Both read the same [`Lowered`], so what is tested is what is emitted.
 
+use super::differentiated::LinearizationMethod;
 use super::{Equations, System};
 use crate::symbolic::{Id, Node, Op, SymbolKind, Tape};
 
@@ -23,8 +24,10 @@ pub struct Lowered {
     pub mass_and_forcing: Tape,
     /// F_u (reads q̈).
     pub input_forces: Tape,
-    /// The upper triangle of M, then the blocks of [`LINEARIZATION_BLOCKS`], each row by row.
-    pub linearization: Tape,
+    /// The upper triangle of M, then the blocks of [`LINEARIZATION_BLOCKS`], each row by row;
+    /// `None` for a model linearised at run time ([`Differentiated`](super::Differentiated);
+    /// see [`LinearizationMethod`]).
+    pub linearization: Option<Tape>,
     /// Where the equilibrium search starts, per coordinate (reads parameters only).
     pub rest: Tape,
     /// φ, Φ_q, Φ_u (each row by row), ν, γ, sharing their subexpressions (empty without
@@ -48,6 +51,13 @@ pub struct Lowered {
     pub piecewise: bool,
 }
 
+/// Position of `M[i][j]` (either triangle) in the upper triangle of an `n × n` M, row by row.
+pub fn upper_index(n: usize, i: usize, j: usize) -> usize {
+    let (a, b) = if i <= j { (i, j) } else { (j, i) };
+    // Rows 0..a hold n, n−1, …, n−a+1 entries.
+    a * n - a * (a.saturating_sub(1)) / 2 + (b - a)
+}
+
 /// The linearisation's blocks after M, in the order of the fields of
 /// [`LinearSystem`](crate::model::LinearSystem) (`m` first, then these) with their shapes as
 /// (rows, columns) in coordinates `n` and inputs `u`.
@@ -67,8 +77,13 @@ pub const LINEARIZATION_BLOCKS: [(&str, char, char); 11] = [
 
 impl Lowered {
     /// Lowers the derived equations of `system` and its rest posture (one expression per
-    /// coordinate).
-    pub fn build(system: &mut System, eq: &Equations, rest: &[Id]) -> Lowered {
+    /// coordinate), with the linearisation `method` chooses.
+    pub fn build(
+        system: &mut System,
+        eq: &Equations,
+        rest: &[Id],
+        method: LinearizationMethod,
+    ) -> Lowered {
         let n = system.dof();
         let nu = system.inputs.len();
         let upper: Vec<Id> = (0..n)
@@ -77,10 +92,6 @@ impl Lowered {
             .collect();
         let mut joint = upper.clone();
         joint.extend(&eq.forcing);
-        let mut lin = upper.clone();
-        for block in eq.linearization_blocks() {
-            lin.extend(block.iter().flatten());
-        }
         let only_params = |sys: &System, roots: &[Id]| {
             sys.arena
                 .free_symbols(roots)
@@ -93,20 +104,25 @@ impl Lowered {
                 |j| matches!(system.arena.node(eq.mass[i][j]), Node::Num(v) if v.value() == 0.0),
             )
         });
-        // Structure is read off the expanded forms, in which what cancels has cancelled.
-        let expanded = eq.expanded(&mut system.arena);
-        let mut coefficients = upper.clone();
-        for block in &expanded.linearization_blocks()[..5] {
-            coefficients.extend(block.iter().flatten());
-        }
+        // Structure is read off the expanded forms, in which what cancels has cancelled; the
+        // coefficients C, K and B matter only when M is constant.
+        let a = &mut system.arena;
+        let expanded_forcing: Vec<Id> = eq.forcing.iter().map(|&e| a.expand(e)).collect();
         let explicit_time = system
             .arena
-            .free_symbols(&expanded.forcing)
+            .free_symbols(&expanded_forcing)
             .into_iter()
             .any(|s| system.kind_of(s) == SymbolKind::Time);
         // Constrained models are stepped by the general methods (no exact stepping).
-        let linear =
-            only_params(system, &coefficients) && !explicit_time && eq.constraint.count() == 0;
+        let linear = constant_mass && !explicit_time && eq.constraint.count() == 0 && {
+            let mut coefficients = Vec::new();
+            for block in &eq.linearization_blocks()[..5] {
+                for &e in block.iter().flatten() {
+                    coefficients.push(system.arena.expand(e));
+                }
+            }
+            only_params(system, &coefficients)
+        };
         let c = &eq.constraint;
         let mut constraint_roots = c.phi.clone();
         for block in [&c.jac_q, &c.jac_u] {
@@ -126,6 +142,14 @@ impl Lowered {
         output_jacobian_roots.extend(o.jac_u.iter().flatten());
         let a = &mut system.arena;
         let forcing = Tape::build(a, &eq.forcing);
+        let mass_and_forcing = Tape::build(a, &joint);
+        let linearization = method.is_symbolic(mass_and_forcing.ops.len()).then(|| {
+            let mut lin = upper.clone();
+            for block in eq.linearization_blocks() {
+                lin.extend(block.iter().flatten());
+            }
+            Tape::build(a, &lin)
+        });
         let piecewise = forcing.ops.iter().any(|op| matches!(op, Op::Select(..)));
         Lowered {
             n,
@@ -139,9 +163,9 @@ impl Lowered {
             constraint_forces: Tape::build(a, &force_roots),
             mass: Tape::build(a, &upper),
             forcing,
-            mass_and_forcing: Tape::build(a, &joint),
+            mass_and_forcing,
             input_forces: Tape::build(a, &eq.input_forces),
-            linearization: Tape::build(a, &lin),
+            linearization,
             rest: Tape::build(a, rest),
             constant_mass,
             diagonal_mass,
@@ -157,9 +181,7 @@ impl Lowered {
 
     /// Position of `M[i][j]` (either triangle) in the upper-triangle outputs.
     pub fn upper_index(&self, i: usize, j: usize) -> usize {
-        let (a, b) = if i <= j { (i, j) } else { (j, i) };
-        // Rows 0..a hold n, n−1, …, n−a+1 entries.
-        a * self.n - a * (a.saturating_sub(1)) / 2 + (b - a)
+        upper_index(self.n, i, j)
     }
 
     /// The rows and columns of a linearisation block shape.

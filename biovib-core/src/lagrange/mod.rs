@@ -30,11 +30,15 @@
 //! when its own equation `f_i = 0` involves it (through a spring or a damper), which makes the
 //! system a differential-algebraic one of index 1 (a Maxwell element's internal node).
 
+mod differentiated;
 mod lowered;
 
 use crate::symbolic::{Arena, Id, NameClash, Sym, SymbolKind};
 
-pub use lowered::{LINEARIZATION_BLOCKS, Lowered};
+pub use differentiated::{
+    Differentiated, LinearizationMethod, SYMBOLIC_LINEARIZATION_LIMIT, SymbolValues,
+};
+pub use lowered::{LINEARIZATION_BLOCKS, Lowered, upper_index};
 
 /// The symbols of a mechanical system and its energies, in one arena.
 #[derive(Clone, Debug)]
@@ -471,21 +475,6 @@ impl OutputEquations {
     pub fn count(&self) -> usize {
         self.y.len()
     }
-
-    fn map(&self, a: &mut Arena, f: &mut dyn FnMut(&mut Arena, Id) -> Id) -> OutputEquations {
-        let mut vec = |a: &mut Arena, v: &[Id]| -> Vec<Id> { v.iter().map(|&e| f(a, e)).collect() };
-        let y = vec(a, &self.y);
-        let yd = vec(a, &self.yd);
-        let ydd = vec(a, &self.ydd);
-        let mut mat = |m: &[Vec<Id>]| -> Vec<Vec<Id>> { m.iter().map(|r| vec(a, r)).collect() };
-        OutputEquations {
-            y,
-            yd,
-            ydd,
-            jac_q: mat(&self.jac_q),
-            jac_u: mat(&self.jac_u),
-        }
-    }
 }
 
 /// The derived constraint equations: `M q̈ = f + Φ_qᵀλ`, `Φ_q q̈ = γ`, `Φ_q q̇ = ν` (see the
@@ -516,26 +505,6 @@ impl ConstraintEquations {
     /// Number of constraints.
     pub fn count(&self) -> usize {
         self.phi.len()
-    }
-
-    /// The constraint blocks with every expression replaced by `f` of it.
-    fn map(&self, a: &mut Arena, f: &mut dyn FnMut(&mut Arena, Id) -> Id) -> ConstraintEquations {
-        let mut vec = |a: &mut Arena, v: &[Id]| -> Vec<Id> { v.iter().map(|&e| f(a, e)).collect() };
-        let phi = vec(a, &self.phi);
-        let rate = vec(a, &self.rate);
-        let gamma = vec(a, &self.gamma);
-        let mut mat = |m: &[Vec<Id>]| -> Vec<Vec<Id>> { m.iter().map(|r| vec(a, r)).collect() };
-        ConstraintEquations {
-            phi,
-            jac_q: mat(&self.jac_q),
-            jac_u: mat(&self.jac_u),
-            rate,
-            gamma,
-            force_q: mat(&self.force_q),
-            force_u: mat(&self.force_u),
-            input_q: mat(&self.input_q),
-            input_u: mat(&self.input_u),
-        }
     }
 }
 
@@ -623,65 +592,39 @@ pub struct Equations {
     pub force_udd: Vec<Vec<Id>>,
 }
 
-impl Equations {
-    /// The equations expanded into sums of monomials, with like terms collected and cancelled
-    /// (`sin² + cos² = 1` included): the forms that read like hand work, for printing and for
-    /// reading off the equations' structure. Memoised in the arena.
-    pub fn expanded(&self, a: &mut Arena) -> Equations {
-        self.map(a, &mut |a, e| a.expand(e))
-    }
+/// The printed forms of the equations of motion (see [`Equations::presented`]).
+#[derive(Clone, PartialEq, Eq, Debug)]
+pub struct Presented {
+    /// M, n × n.
+    pub mass: Vec<Vec<Id>>,
+    /// f, n.
+    pub forcing: Vec<Id>,
+    /// F_u, m.
+    pub input_forces: Vec<Id>,
+}
 
-    /// The forms to print: each expression expanded and rewritten as a person writes it
-    /// (angle sums contracted, common factors collected; see [`Arena::present`]), or as
-    /// derived when its expansion is more than twice as large (deeply nested models, whose
+impl Equations {
+    /// The forms to print of M, f and F_u: each expression expanded and rewritten as a person
+    /// writes it (angle sums contracted, common factors collected; see [`Arena::present`]), or
+    /// as derived when its expansion is more than twice as large (deeply nested models, whose
     /// expansion grows much faster than the model).
-    pub fn presented(&self, a: &mut Arena) -> Equations {
-        self.map(a, &mut |a, e| {
+    pub fn presented(&self, a: &mut Arena) -> Presented {
+        let mut show = |e: Id| {
             let x = a.present(e);
             if a.dag_weight(&[x]) <= 2 * a.dag_weight(&[e]) + 64 {
                 x
             } else {
                 e
             }
-        })
-    }
-
-    /// The equations with every expression replaced by `f` of it.
-    fn map(&self, a: &mut Arena, f: &mut dyn FnMut(&mut Arena, Id) -> Id) -> Equations {
-        let mut vec = |a: &mut Arena, v: &[Id]| -> Vec<Id> { v.iter().map(|&e| f(a, e)).collect() };
-        let forcing = vec(a, &self.forcing);
-        let input_forces = vec(a, &self.input_forces);
-        let mut mat = |m: &[Vec<Id>]| -> Vec<Vec<Id>> { m.iter().map(|r| vec(a, r)).collect() };
-        let mass = mat(&self.mass);
-        let stiffness = mat(&self.stiffness);
-        let damping = mat(&self.damping);
-        let input_u = mat(&self.input_u);
-        let input_ud = mat(&self.input_ud);
-        let input_udd = mat(&self.input_udd);
-        let force_q = mat(&self.force_q);
-        let force_qd = mat(&self.force_qd);
-        let force_qdd = mat(&self.force_qdd);
-        let force_u = mat(&self.force_u);
-        let force_ud = mat(&self.force_ud);
-        let force_udd = mat(&self.force_udd);
-        Equations {
-            massless: self.massless.clone(),
-            constraint: self.constraint.map(a, f),
-            output: self.output.map(a, f),
-            mass,
-            forcing,
-            input_forces,
-            stiffness,
-            damping,
-            input_u,
-            input_ud,
-            input_udd,
-            force_q,
-            force_qd,
-            force_qdd,
-            force_u,
-            force_ud,
-            force_udd,
+        };
+        Presented {
+            mass: self
+                .mass
+                .iter()
+                .map(|row| row.iter().map(|&e| show(e)).collect())
+                .collect(),
+            forcing: self.forcing.iter().map(|&e| show(e)).collect(),
+            input_forces: self.input_forces.iter().map(|&e| show(e)).collect(),
         }
     }
 

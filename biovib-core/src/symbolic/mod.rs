@@ -18,6 +18,7 @@
 mod arena;
 mod diff;
 mod expand;
+mod forward;
 mod horner;
 mod node;
 mod parse;
@@ -30,10 +31,11 @@ pub use arena::{
     sign,
 };
 pub use expand::EXPANSION_LIMIT;
+pub use forward::Derivatives;
 pub use parse::{MAX_NESTING, ParseError, parse, parse_with};
 pub use present::term_rank;
 pub use print::{
     Listing, SHARED_DEPTH, SHARED_SIZE, format_number, infix, latex, latex_listing, latex_name,
     listing, mathml, mathml_listing, mathml_name,
 };
-pub use tape::{Op, OpCounts, Slot, Tape};
+pub use tape::{Op, OpCounts, Slot, Tape, TapeRef};

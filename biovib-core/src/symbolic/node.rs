@@ -17,6 +17,12 @@ impl Id {
 pub struct Sym(pub(crate) u32);
 
 impl Sym {
+    /// The symbol at `index` of a symbol table (generated code's tapes refer to their
+    /// model's symbols so).
+    pub const fn from_index(index: u32) -> Sym {
+        Sym(index)
+    }
+
     /// Position of the symbol in its arena's symbol table.
     pub fn index(self) -> usize {
         self.0 as usize

@@ -82,6 +82,44 @@ impl Op {
 }
 
 impl Op {
+    /// The instruction's value, its operands read by `r` and its load by `value`. Sines and
+    /// cosines are the generated code's (`lanes::sin_cos`), so that a tape run here gives what
+    /// the emitted Rust gives.
+    #[inline(always)]
+    pub fn value(&self, r: &impl Fn(Slot) -> f64, value: &dyn Fn(Sym) -> f64) -> f64 {
+        let truth = |b: bool| if b { 1.0 } else { 0.0 };
+        match *self {
+            Op::Const(c) => c,
+            Op::Load(s) => value(s),
+            Op::Add(a, b) => r(a) + r(b),
+            Op::Sub(a, b) => r(a) - r(b),
+            Op::Mul(a, b) => r(a) * r(b),
+            Op::Div(a, b) => r(a) / r(b),
+            Op::Neg(a) => -r(a),
+            Op::Powi(a, n) => r(a).powi(n),
+            Op::Powf(a, b) => r(a).powf(r(b)),
+            Op::Sqrt(a) => r(a).sqrt(),
+            Op::Fun(Fun::Sin, a) => crate::lanes::sin_cos(r(a)).0,
+            Op::Fun(Fun::Cos, a) => crate::lanes::sin_cos(r(a)).1,
+            Op::Fun(f, a) => f.apply(r(a)),
+            Op::Max(a, b) => r(a).max(r(b)),
+            Op::Min(a, b) => r(a).min(r(b)),
+            Op::Cmp(c, a, b) => truth(c.apply(r(a), r(b))),
+            Op::And(a, b) => truth(r(a) != 0.0 && r(b) != 0.0),
+            Op::Or(a, b) => truth(r(a) != 0.0 || r(b) != 0.0),
+            Op::Not(a) => truth(r(a) == 0.0),
+            Op::Select(c, a, b) => {
+                if r(c) != 0.0 {
+                    r(a)
+                } else {
+                    r(b)
+                }
+            }
+        }
+    }
+}
+
+impl Op {
     /// The instruction with each operand `a` replaced by `f(a)`, `f` called once per operand
     /// in order (it may add instructions to a tape being built).
     pub fn with_operands(&self, mut f: impl FnMut(Slot) -> Slot) -> Op {
@@ -117,6 +155,16 @@ impl Op {
             Op::Select(c, a, b) => Op::Select(f(c), f(a), f(b)),
         }
     }
+}
+
+/// A tape's instructions and outputs, borrowed: a [`Tape`]'s ([`Tape::view`]), or static data
+/// in generated code (a model's tapes for its linearisation at run time).
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub struct TapeRef<'a> {
+    /// Instructions in execution order; instruction `i` writes slot `i`.
+    pub ops: &'a [Op],
+    /// Slot of each output.
+    pub outputs: &'a [Slot],
 }
 
 /// Straight-line program computing a set of outputs.
@@ -336,44 +384,21 @@ impl Tape {
         pairs
     }
 
+    /// The tape borrowed.
+    pub fn view(&self) -> TapeRef<'_> {
+        TapeRef {
+            ops: &self.ops,
+            outputs: &self.outputs,
+        }
+    }
+
     /// Runs the tape. `value` gives each loaded symbol's value; `scratch` is reused between
     /// calls (resized as needed) and `out` receives the outputs.
     pub fn eval_into(&self, value: &dyn Fn(Sym) -> f64, scratch: &mut Vec<f64>, out: &mut [f64]) {
         scratch.clear();
         scratch.reserve(self.ops.len());
         for op in &self.ops {
-            let r = |i: Slot| scratch[i];
-            let truth = |b: bool| if b { 1.0 } else { 0.0 };
-            let v = match *op {
-                Op::Const(c) => c,
-                Op::Load(s) => value(s),
-                Op::Add(a, b) => r(a) + r(b),
-                Op::Sub(a, b) => r(a) - r(b),
-                Op::Mul(a, b) => r(a) * r(b),
-                Op::Div(a, b) => r(a) / r(b),
-                Op::Neg(a) => -r(a),
-                Op::Powi(a, n) => r(a).powi(n),
-                Op::Powf(a, b) => r(a).powf(r(b)),
-                Op::Sqrt(a) => r(a).sqrt(),
-                // The generated code's sines and cosines (`lanes::sin_cos`), so that a tape
-                // run here gives what the emitted Rust gives.
-                Op::Fun(Fun::Sin, a) => crate::lanes::sin_cos(r(a)).0,
-                Op::Fun(Fun::Cos, a) => crate::lanes::sin_cos(r(a)).1,
-                Op::Fun(f, a) => f.apply(r(a)),
-                Op::Max(a, b) => r(a).max(r(b)),
-                Op::Min(a, b) => r(a).min(r(b)),
-                Op::Cmp(c, a, b) => truth(c.apply(r(a), r(b))),
-                Op::And(a, b) => truth(r(a) != 0.0 && r(b) != 0.0),
-                Op::Or(a, b) => truth(r(a) != 0.0 || r(b) != 0.0),
-                Op::Not(a) => truth(r(a) == 0.0),
-                Op::Select(c, a, b) => {
-                    if r(c) != 0.0 {
-                        r(a)
-                    } else {
-                        r(b)
-                    }
-                }
-            };
+            let v = op.value(&|i: Slot| scratch[i], value);
             scratch.push(v);
         }
         for (o, &s) in out.iter_mut().zip(&self.outputs) {

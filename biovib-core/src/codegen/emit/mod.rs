@@ -17,13 +17,13 @@ use super::frontend::{FnKind, ModelFn, is_preset};
 use super::tokens::usize_lit;
 use super::twin::TwinBackend;
 use crate::equations::{EquationRoots, EquationText};
-use crate::lagrange::Lowered;
+use crate::lagrange::{LinearizationMethod, Lowered};
 
 pub use code::tape_code;
 
 /// Emits the whole expansion of a compiled module.
-pub fn model(c: &mut Compiled, krate: &Path) -> TokenStream {
-    let lowered = Lowered::build(&mut c.system, &c.equations, &c.rest);
+pub fn model(c: &mut Compiled, krate: &Path, linearization: LinearizationMethod) -> TokenStream {
+    let lowered = Lowered::build(&mut c.system, &c.equations, &c.rest, linearization);
     let shown = c.equations.presented(&mut c.system.arena);
     let text = EquationText::write(
         &c.system.arena,

@@ -8,7 +8,7 @@ use super::code::{Trig, lane_safe, tape_code, tape_code_with};
 use crate::codegen::Compiled;
 use crate::codegen::tokens::{float_literal, matrix, usize_lit};
 use crate::lagrange::{LINEARIZATION_BLOCKS, Lowered, System};
-use crate::symbolic::{Sym, SymbolKind, Tape};
+use crate::symbolic::{Op, Slot, Sym, SymbolKind, Tape};
 
 /// How a tape's loads read the model: `p.field` for parameters, the state's vectors for the
 /// rest (`qdd` for accelerations).
@@ -69,10 +69,25 @@ pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream 
     let m_of =
         |out: &[TokenStream]| matrix(krate, n, n, &|i, j| out[lowered.upper_index(i, j)].clone());
 
-    let (mass_stmts, mass_out) = code(&lowered.mass);
-    let mass = m_of(&mass_out);
-    let (forcing_stmts, forcing_out) = code(&lowered.forcing);
-    let forcing = matrix(krate, n, 1, &|i, _| forcing_out[i].clone());
+    // With a constant M the integrators keep its factor and evaluate f alone at every step:
+    // M and f get tapes of their own. Otherwise they are needed together, and M or f alone
+    // is the joint call's half (the same instructions, so the same values to the bit),
+    // instead of two more copies of most of the tape to compile.
+    let (mass_body, forcing_body) = if lowered.constant_mass {
+        let (mass_stmts, mass_out) = code(&lowered.mass);
+        let mass = m_of(&mass_out);
+        let (forcing_stmts, forcing_out) = code(&lowered.forcing);
+        let forcing = matrix(krate, n, 1, &|i, _| forcing_out[i].clone());
+        (
+            quote!(let p = &self.params; #(#mass_stmts)* #mass),
+            quote!(let p = &self.params; #(#forcing_stmts)* #forcing),
+        )
+    } else {
+        (
+            quote!(self.mass_and_forcing(s).0),
+            quote!(self.mass_and_forcing(s).1),
+        )
+    };
     let (joint_stmts, joint_out) = code(&lowered.mass_and_forcing);
     let joint_m = m_of(&joint_out);
     let upper = lowered.upper_len();
@@ -81,19 +96,6 @@ pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream 
     let inputs = matrix(krate, nu, 1, &|i, _| input_out[i].clone());
     let (rest_stmts, rest_out) = code(&lowered.rest);
     let rest = matrix(krate, n, 1, &|i, _| rest_out[i].clone());
-
-    let (lin_stmts, lin_out) = code(&lowered.linearization);
-    let lm = m_of(&lin_out);
-    let mut offset = upper;
-    let mut blocks = Vec::with_capacity(LINEARIZATION_BLOCKS.len());
-    for (name, rows, cols) in LINEARIZATION_BLOCKS {
-        let (r, cc) = lowered.shape(rows, cols);
-        let o = offset;
-        let value = matrix(krate, r, cc, &|i, j| lin_out[o + i * cc + j].clone());
-        let field = format_ident!("{}", name);
-        blocks.push(quote!(#field: #value));
-        offset += r * cc;
-    }
 
     let k = lowered.k;
     let kl = usize_lit(k);
@@ -244,6 +246,7 @@ pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream 
     let vec_nu = quote!(#krate::nalgebra::SVector<f64, #nul>);
     let mat_nn = quote!(#krate::nalgebra::SMatrix<f64, #nl, #nl>);
     let lanes = lanes_method(c, lowered, krate);
+    let linearize = linearize_method(c, lowered, krate);
     quote! {
         #constraint_methods
         #output_methods
@@ -256,16 +259,12 @@ pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream 
 
         #[inline]
         fn mass_matrix(&self, s: &#state) -> #mat_nn {
-            let p = &self.params;
-            #(#mass_stmts)*
-            #mass
+            #mass_body
         }
 
         #[inline]
         fn forcing(&self, s: &#state) -> #vec_n {
-            let p = &self.params;
-            #(#forcing_stmts)*
-            #forcing
+            #forcing_body
         }
 
         #[inline]
@@ -284,16 +283,190 @@ pub fn evaluation(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream 
             #inputs
         }
 
-        fn linearize(&self, s: &#state, qdd: &#vec_n) -> #krate::Linearization<#nl, #nul> {
+        #linearize
+    }
+}
+
+/// `linearize`: the symbolic linearisation's tape as code, or for a model without one (see
+/// [`Lowered::linearization`]) the joint tape of M and f and the tape of F_u as static data,
+/// differentiated at each call ([`Differentiated`](crate::lagrange::Differentiated)).
+fn linearize_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
+    let (n, nu) = (lowered.n, lowered.nu);
+    let (nl, nul) = (usize_lit(n), usize_lit(nu));
+    let state = quote!(#krate::State<#nl, #nul>);
+    let vec_n = quote!(#krate::nalgebra::SVector<f64, #nl>);
+    let signature =
+        quote!(fn linearize(&self, s: &#state, qdd: &#vec_n) -> #krate::Linearization<#nl, #nul>);
+    let Some(tape) = &lowered.linearization else {
+        let sym = quote!(#krate::symbolic);
+        let static_tape = |name: &str, t: &Tape| {
+            let (ops, outs) = (format_ident!("{name}"), format_ident!("{name}_OUTPUTS"));
+            let (len, out_len) = (usize_lit(t.ops.len()), usize_lit(t.outputs.len()));
+            let code = t.ops.iter().map(op_tokens);
+            let outputs = t.outputs.iter().map(|&o| usize_lit(o));
+            let data = quote! {
+                static #ops: [O; #len] = [#(#code),*];
+                static #outs: [usize; #out_len] = [#(#outputs),*];
+            };
+            (data, quote!(#sym::TapeRef { ops: &#ops, outputs: &#outs }))
+        };
+        let (mf_data, mf) = static_tape("MASS_AND_FORCING", &lowered.mass_and_forcing);
+        let (fu_data, fu) = static_tape("INPUT_FORCES", &lowered.input_forces);
+        let kinds: Vec<TokenStream> = c
+            .system
+            .arena
+            .symbols()
+            .map(|(_, s)| kind_tokens(s.kind))
+            .collect();
+        let nk = usize_lit(kinds.len());
+        return quote! {
+            #signature {
+                use #sym::{CmpOp as C, Fun as F, Op as O, Sym, SymbolKind as K};
+                #mf_data
+                #fu_data
+                static KINDS: [K; #nk] = [#(#kinds),*];
+                let p = self.params.to_array();
+                let values = #krate::lagrange::Differentiated {
+                    n: #nl,
+                    nu: #nul,
+                    mass_and_forcing: #mf,
+                    input_forces: #fu,
+                    kinds: &KINDS,
+                }
+                .linearization(&#krate::lagrange::SymbolValues {
+                    params: &p,
+                    t: s.t,
+                    q: s.q.as_slice(),
+                    qd: s.qd.as_slice(),
+                    qdd: qdd.as_slice(),
+                    u: s.u.as_slice(),
+                    ud: s.ud.as_slice(),
+                    udd: s.udd.as_slice(),
+                    lambda: &[],
+                });
+                #krate::Linearization::from_layout(
+                    #krate::nalgebra::Const::<#nl>,
+                    #krate::nalgebra::Const::<#nul>,
+                    &values,
+                )
+            }
+        };
+    };
+    let load = loader(c);
+    let (stmts, out) = tape_code(tape, &load, &quote!(#krate::lanes));
+    let m = matrix(krate, n, n, &|i, j| out[lowered.upper_index(i, j)].clone());
+    let mut offset = lowered.upper_len();
+    let mut blocks = Vec::with_capacity(LINEARIZATION_BLOCKS.len());
+    for (name, rows, cols) in LINEARIZATION_BLOCKS {
+        let (r, cc) = lowered.shape(rows, cols);
+        let o = offset;
+        let value = matrix(krate, r, cc, &|i, j| out[o + i * cc + j].clone());
+        let field = format_ident!("{}", name);
+        blocks.push(quote!(#field: #value));
+        offset += r * cc;
+    }
+    quote! {
+        #signature {
             let p = &self.params;
-            #(#lin_stmts)*
+            #(#stmts)*
             #krate::Linearization {
-                m: #lm,
+                m: #m,
                 #(#blocks,)*
                 phi_q: #krate::nalgebra::DMatrix::zeros(0, #nl),
                 phi_u: #krate::nalgebra::DMatrix::zeros(0, #nul),
             }
         }
+    }
+}
+
+/// A tape instruction as an expression of `Op` (imported as `O`, with `Sym`, `F` for `Fun` and
+/// `C` for `CmpOp`).
+fn op_tokens(op: &Op) -> TokenStream {
+    let l = |s: Slot| usize_lit(s);
+    match *op {
+        Op::Const(v) => {
+            let v = float_literal(v);
+            quote!(O::Const(#v))
+        }
+        Op::Load(s) => {
+            let i = proc_macro2::Literal::u32_unsuffixed(s.index() as u32);
+            quote!(O::Load(Sym::from_index(#i)))
+        }
+        Op::Neg(a) => {
+            let a = l(a);
+            quote!(O::Neg(#a))
+        }
+        Op::Sqrt(a) => {
+            let a = l(a);
+            quote!(O::Sqrt(#a))
+        }
+        Op::Not(a) => {
+            let a = l(a);
+            quote!(O::Not(#a))
+        }
+        Op::Powi(a, n) => {
+            let (a, n) = (l(a), proc_macro2::Literal::i32_unsuffixed(n));
+            quote!(O::Powi(#a, #n))
+        }
+        Op::Fun(f, a) => {
+            let (f, a) = (format_ident!("{f:?}"), l(a));
+            quote!(O::Fun(F::#f, #a))
+        }
+        Op::Cmp(c, a, b) => {
+            let (c, a, b) = (format_ident!("{c:?}"), l(a), l(b));
+            quote!(O::Cmp(C::#c, #a, #b))
+        }
+        Op::Select(c, a, b) => {
+            let (c, a, b) = (l(c), l(a), l(b));
+            quote!(O::Select(#c, #a, #b))
+        }
+        Op::Add(a, b)
+        | Op::Sub(a, b)
+        | Op::Mul(a, b)
+        | Op::Div(a, b)
+        | Op::Powf(a, b)
+        | Op::Max(a, b)
+        | Op::Min(a, b)
+        | Op::And(a, b)
+        | Op::Or(a, b) => {
+            let name = match op {
+                Op::Add(..) => "Add",
+                Op::Sub(..) => "Sub",
+                Op::Mul(..) => "Mul",
+                Op::Div(..) => "Div",
+                Op::Powf(..) => "Powf",
+                Op::Max(..) => "Max",
+                Op::Min(..) => "Min",
+                Op::And(..) => "And",
+                _ => "Or",
+            };
+            let (v, a, b) = (format_ident!("{name}"), l(a), l(b));
+            quote!(O::#v(#a, #b))
+        }
+    }
+}
+
+/// A symbol's kind as an expression of `SymbolKind` (imported as `K`).
+fn kind_tokens(kind: SymbolKind) -> TokenStream {
+    match kind {
+        SymbolKind::Param(i) => {
+            let i = usize_lit(i);
+            quote!(K::Param(#i))
+        }
+        SymbolKind::Coord { index, order } => {
+            let (i, o) = (usize_lit(index), proc_macro2::Literal::u8_unsuffixed(order));
+            quote!(K::Coord { index: #i, order: #o })
+        }
+        SymbolKind::Input { index, order } => {
+            let (i, o) = (usize_lit(index), proc_macro2::Literal::u8_unsuffixed(order));
+            quote!(K::Input { index: #i, order: #o })
+        }
+        SymbolKind::Time => quote!(K::Time),
+        SymbolKind::Multiplier(k) => {
+            let k = usize_lit(k);
+            quote!(K::Multiplier(#k))
+        }
+        SymbolKind::Free => quote!(K::Free),
     }
 }
 
@@ -329,27 +502,20 @@ fn lanes_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStream {
     };
     let n = lowered.n;
     let upper = lowered.upper_len();
-    // Where each output goes in a state's (M, f): the upper triangle's entries to both halves.
-    let mut places: Vec<Vec<TokenStream>> = vec![Vec::new(); upper + n];
-    for i in 0..n {
-        for j in 0..n {
-            let (il, jl) = (usize_lit(i), usize_lit(j));
-            places[lowered.upper_index(i, j)].push(quote!(.0[(#il, #jl)]));
-        }
-        let il = usize_lit(i);
-        places[upper + i].push(quote!(.1[#il]));
-    }
     // Each output is written to the states' results as soon as it is computed: held to the end
-    // of the tape instead, every output of a long tape would be spilled and reloaded.
-    let write = |k: usize, value: &TokenStream| {
-        let lanes = (0..crate::lanes::LANES).map(|l| {
-            let (ll, places) = (usize_lit(l), &places[k]);
-            quote!(#(out[#ll]#places = v[#ll];)*)
-        });
-        quote!({
-            let v = #value.to_array();
-            #(#lanes)*
-        })
+    // of the tape instead, every output of a long tape would be spilled and reloaded. Entry k
+    // of M's upper triangle is (i, j) for the k-th pair i ≤ j, row by row.
+    let entries: Vec<(usize, usize)> = (0..n).flat_map(|i| (i..n).map(move |j| (i, j))).collect();
+    let store = quote!(#krate::lanes);
+    let write = |k: usize, value: &TokenStream| match entries.get(k) {
+        Some(&(i, j)) => {
+            let (i, j) = (usize_lit(i), usize_lit(j));
+            quote!(#store::store_mass(out, #i, #j, #value);)
+        }
+        None => {
+            let i = usize_lit(k - upper);
+            quote!(#store::store_forcing(out, #i, #value);)
+        }
     };
     let (stmts, _) = tape_code_with(
         tape,
