@@ -39,7 +39,7 @@ fn derive_and_lower(m: &syn::ItemMod) -> Tape {
 /// its fragments filled in.
 fn chain(links: usize) -> syn::ItemMod {
     let text = include_str!("../tests/common/chain8.rs");
-    let start = text.find("#[lagrangian]").expect("the chain's module");
+    let start = text.find("#[lagrangian(").expect("the chain's module");
     let end = text.find("// end of the chain module").expect("its end");
     let source = text[start..end]
         .replace("$name", "chain")

@@ -7,6 +7,9 @@
 //! (`libeomN.so`, each exporting `eom(p, q, qd, m, f)`), the C of each chain is loaded and timed
 //! interleaved with the scalar call on the same states: the comparison the machine's drift
 //! cannot tilt, since both sides run in turn in one process (the script sets it).
+//!
+//! Last, `linearize` of the 16-link chain both ways: differentiated from the tape at run time
+//! (its default, being beyond `SYMBOLIC_LINEARIZATION_LIMIT`) and from the symbolic Jacobians.
 
 use std::hint::black_box;
 
@@ -28,6 +31,9 @@ use chain8::chain8 as eight;
 pendulum_chain!(chain2, 2);
 pendulum_chain!(chain4, 4);
 pendulum_chain!(chain16, 16);
+// The same chain with its linearisation compiled from the symbolic Jacobians: the baseline of
+// the run-time (forward-mode) linearisation it gets by default.
+pendulum_chain!(chain16_symbolic, 16, linearize = symbolic);
 
 /// SymPy → CSE → C of the chains, loaded from the peer script's shared libraries.
 #[cfg(target_os = "linux")]
@@ -190,6 +196,55 @@ fn bench(c: &mut Criterion) {
     bench_chain!(g, chain4, 4);
     bench_chain!(g, eight, 8);
     bench_chain!(g, chain16, 16);
+    g.finish();
+    bench_linearization(c);
+}
+
+/// `linearize` of the 16-link chain at a state away from equilibrium: differentiated from the
+/// tape at run time (the default beyond `SYMBOLIC_LINEARIZATION_LIMIT`) against the symbolic
+/// Jacobians compiled with the model.
+fn bench_linearization(c: &mut Criterion) {
+    let params = || chain16::Params {
+        m: [1.0; 16],
+        l: [0.3; 16],
+        k: [10.0; 16],
+        c: [0.5; 16],
+        g: 9.81,
+    };
+    let forward = chain16::Model::new(params());
+    let p = params();
+    let symbolic = chain16_symbolic::Model::new(chain16_symbolic::Params {
+        m: p.m,
+        l: p.l,
+        k: p.k,
+        c: p.c,
+        g: p.g,
+    });
+    let s = &states::<16>()[3];
+    let qdd = forward.accelerations(s).expect("M is positive definite");
+    let (a, b) = (forward.linearize(s, &qdd), symbolic.linearize(s, &qdd));
+    let worst = (a.k - b.k).amax().max((a.c - b.c).amax()) / b.k.amax();
+    eprintln!(
+        "16-link chain, forward against symbolic linearisation: largest difference {worst:.1e} of K's largest entry"
+    );
+    interleaved(
+        "16-link chain, linearize forward / symbolic",
+        20,
+        101,
+        &|| {
+            black_box(black_box(&symbolic).linearize(black_box(s), &qdd));
+        },
+        &|| {
+            black_box(black_box(&forward).linearize(black_box(s), &qdd));
+        },
+    );
+    let mut g = c.benchmark_group("linearisation");
+    g.bench_function("16-link chain, forward mode at run time", |b| {
+        b.iter(|| black_box(&forward).linearize(black_box(s), &qdd))
+    });
+    g.bench_function("16-link chain, symbolic", |b| {
+        b.iter(|| black_box(&symbolic).linearize(black_box(s), &qdd))
+    });
     g.finish();
 }
 

@@ -8,7 +8,7 @@ use biovib_core::codegen::expand;
 /// reads it).
 fn sources() -> [String; 3] {
     let chain = include_str!("../../tests/common/chain8.rs");
-    let start = chain.find("#[lagrangian]").expect("the chain's module");
+    let start = chain.find("#[lagrangian(").expect("the chain's module");
     let end = chain.find("// end of the chain module").expect("its end");
     [
         include_str!("../../models/src/elbow_2dof.rs").to_string(),

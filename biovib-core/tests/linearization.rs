@@ -27,7 +27,7 @@ fn module(source: &str) -> syn::ItemMod {
 
 fn chain(links: usize) -> syn::ItemMod {
     let text = include_str!("../../tests/common/chain8.rs");
-    let start = text.find("#[lagrangian]").expect("the chain's module");
+    let start = text.find("#[lagrangian(").expect("the chain's module");
     let end = text.find("// end of the chain module").expect("its end");
     module(
         &text[start..end]

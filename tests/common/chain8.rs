@@ -7,10 +7,15 @@
 
 use biovib_macros::lagrangian;
 
-/// A chain of `$links` links as module `$name` (with `lagrangian` in scope where it is used).
+/// A chain of `$links` links as module `$name` (with `lagrangian` in scope where it is used),
+/// with the attribute's options after them if any (`pendulum_chain!(c, 16, linearize =
+/// symbolic)`).
 macro_rules! pendulum_chain {
     ($name:ident, $links:literal) => {
-        #[lagrangian]
+        pendulum_chain!($name, $links,);
+    };
+    ($name:ident, $links:literal, $($option:tt)*) => {
+        #[lagrangian($($option)*)]
         pub mod $name {
             pub const LINKS: usize = $links;
 

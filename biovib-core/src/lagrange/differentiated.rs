@@ -12,12 +12,13 @@ use super::lowered::{LINEARIZATION_BLOCKS, upper_index};
 use crate::symbolic::{SymbolKind, TapeRef};
 
 /// Largest joint tape of M and f (instructions) whose model gets a symbolic linearisation,
-/// derived and compiled with the model. Beyond it the linearisation is differentiated from that
-/// tape at run time ([`Differentiated`]): the symbolic Jacobians of a large model make a tape
-/// about three times the size of M and f's (9 745 against 3 128 instructions for a 16-link
-/// pendulum chain), which took half of the model's compile time, while a run-time
-/// linearisation is needed once per operating point. Every model of the catalogue and the
-/// 8-link chain (884 instructions) stay below it.
+/// derived and compiled with the model, unless the attribute says otherwise
+/// ([`LinearizationMethod`]). Beyond it the linearisation is differentiated from that tape at
+/// run time ([`Differentiated`]): the symbolic Jacobians of a large model make a tape about
+/// three times the size of M and f's (9 745 against 3 128 instructions for a 16-link pendulum
+/// chain), half of the model's compile time, while a run-time linearisation is needed once per
+/// operating point. Every model of the catalogue stays below it, the three-dimensional knee
+/// (2 130 instructions) included, whose equilibrium paths linearise it at every pose.
 pub const SYMBOLIC_LINEARIZATION_LIMIT: usize = 2500;
 
 /// How a model's linearisation is computed: chosen by `#[lagrangian(linearize = …)]`,
@@ -30,10 +31,11 @@ pub enum LinearizationMethod {
     #[default]
     Auto,
     /// The Jacobians derived symbolically and compiled with the model: the fastest at run time
-    /// (3.9 µs for a 16-link pendulum chain), the slowest to compile.
+    /// (3.75 µs for a 16-link pendulum chain), the slowest to compile.
     Symbolic,
     /// Forward-mode differentiation of the tape of M and f at each call ([`Differentiated`]):
-    /// nothing more to derive or compile, about 12 times the symbolic form's time at run time.
+    /// nothing more to derive or compile, at about 12 times the symbolic form's run time (44.5 µs
+    /// for that chain).
     Forward,
 }
 
