@@ -8,19 +8,9 @@ use biovib_core::codegen::compile;
 use biovib_core::symbolic::Tape;
 use criterion::{Criterion, criterion_group, criterion_main};
 
-fn module(source: &str) -> syn::ItemMod {
-    let file: syn::File = syn::parse_str(source).expect("valid Rust");
-    let mut m = file
-        .items
-        .into_iter()
-        .find_map(|i| match i {
-            syn::Item::Mod(m) => Some(m),
-            _ => None,
-        })
-        .expect("a module");
-    m.attrs.retain(|a| !a.path().is_ident("lagrangian"));
-    m
-}
+#[path = "../tests/common/model_text.rs"]
+mod model_text;
+use model_text::{chain, module};
 
 /// Derivation plus lowering of M and f into one tape, as the macro does.
 fn derive_and_lower(m: &syn::ItemMod) -> Tape {
@@ -33,18 +23,6 @@ fn derive_and_lower(m: &syn::ItemMod) -> Tape {
         .collect();
     outputs.extend(&eq.forcing);
     Tape::build(&mut c.system.arena, &outputs)
-}
-
-/// The test chain's module with `links` links: the module inside `pendulum_chain!`'s rule,
-/// its fragments filled in.
-fn chain(links: usize) -> syn::ItemMod {
-    let text = include_str!("../tests/common/chain8.rs");
-    let start = text.find("#[lagrangian(").expect("the chain's module");
-    let end = text.find("// end of the chain module").expect("its end");
-    let source = text[start..end]
-        .replace("$name", "chain")
-        .replace("$links", &links.to_string());
-    module(&source)
 }
 
 fn bench(c: &mut Criterion) {

@@ -3,34 +3,22 @@
 
 use biovib_core::codegen::expand;
 
+#[path = "../../tests/common/model_text.rs"]
+mod model_text;
+
 /// The models expanded: the elbow, the test models, and the 8-link test chain (the module
 /// inside `pendulum_chain!`'s rule, its fragments filled in, as the derivation benchmark
 /// reads it).
 fn sources() -> [String; 3] {
-    let chain = include_str!("../../tests/common/chain8.rs");
-    let start = chain.find("#[lagrangian(").expect("the chain's module");
-    let end = chain.find("// end of the chain module").expect("its end");
     [
         include_str!("../../models/src/elbow_2dof.rs").to_string(),
         include_str!("../../tests/common/test_models.rs").to_string(),
-        chain[start..end]
-            .replace("$name", "chain8")
-            .replace("$links", "8"),
+        model_text::chain_source("chain8", 8),
     ]
 }
 
 fn module_source(source: &str) -> proc_macro2::TokenStream {
-    let file: syn::File = syn::parse_str(source).unwrap();
-    let module = file
-        .items
-        .into_iter()
-        .find_map(|i| match i {
-            syn::Item::Mod(m) => Some(m),
-            _ => None,
-        })
-        .unwrap();
-    let mut module = module;
-    module.attrs.retain(|a| !a.path().is_ident("lagrangian"));
+    let module = model_text::module(source);
     quote::quote!(#module)
 }
 

@@ -11,30 +11,9 @@ use biovib_core::lagrange::{
 };
 use biovib_core::symbolic::SymbolKind;
 
-fn module(source: &str) -> syn::ItemMod {
-    let file: syn::File = syn::parse_str(source).expect("valid Rust");
-    let mut m = file
-        .items
-        .into_iter()
-        .find_map(|i| match i {
-            syn::Item::Mod(m) => Some(m),
-            _ => None,
-        })
-        .expect("a module");
-    m.attrs.retain(|a| !a.path().is_ident("lagrangian"));
-    m
-}
-
-fn chain(links: usize) -> syn::ItemMod {
-    let text = include_str!("../../tests/common/chain8.rs");
-    let start = text.find("#[lagrangian(").expect("the chain's module");
-    let end = text.find("// end of the chain module").expect("its end");
-    module(
-        &text[start..end]
-            .replace("$name", "chain")
-            .replace("$links", &links.to_string()),
-    )
-}
+#[path = "../../tests/common/model_text.rs"]
+mod model_text;
+use model_text::{chain, module};
 
 /// Every model of the catalogue.
 fn catalogue() -> Vec<(&'static str, syn::ItemMod)> {

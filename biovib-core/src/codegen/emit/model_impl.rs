@@ -8,7 +8,7 @@ use super::code::{Trig, lane_safe, tape_code, tape_code_with};
 use crate::codegen::Compiled;
 use crate::codegen::tokens::{float_literal, matrix, usize_lit};
 use crate::lagrange::{LINEARIZATION_BLOCKS, Lowered, System};
-use crate::symbolic::{Op, Slot, Sym, SymbolKind, Tape};
+use crate::symbolic::{Op, Sym, SymbolKind, Tape};
 
 /// How a tape's loads read the model: `p.field` for parameters, the state's vectors for the
 /// rest (`qdd` for accelerations).
@@ -382,68 +382,44 @@ fn linearize_method(c: &Compiled, lowered: &Lowered, krate: &Path) -> TokenStrea
 /// A tape instruction as an expression of `Op` (imported as `O`, with `Sym`, `F` for `Fun` and
 /// `C` for `CmpOp`).
 fn op_tokens(op: &Op) -> TokenStream {
-    let l = |s: Slot| usize_lit(s);
-    match *op {
+    let slots = op.operands().into_iter().map(usize_lit);
+    let name = match *op {
         Op::Const(v) => {
             let v = float_literal(v);
-            quote!(O::Const(#v))
+            return quote!(O::Const(#v));
         }
         Op::Load(s) => {
             let i = proc_macro2::Literal::u32_unsuffixed(s.index() as u32);
-            quote!(O::Load(Sym::from_index(#i)))
-        }
-        Op::Neg(a) => {
-            let a = l(a);
-            quote!(O::Neg(#a))
-        }
-        Op::Sqrt(a) => {
-            let a = l(a);
-            quote!(O::Sqrt(#a))
-        }
-        Op::Not(a) => {
-            let a = l(a);
-            quote!(O::Not(#a))
+            return quote!(O::Load(Sym::from_index(#i)));
         }
         Op::Powi(a, n) => {
-            let (a, n) = (l(a), proc_macro2::Literal::i32_unsuffixed(n));
-            quote!(O::Powi(#a, #n))
+            let (a, n) = (usize_lit(a), proc_macro2::Literal::i32_unsuffixed(n));
+            return quote!(O::Powi(#a, #n));
         }
         Op::Fun(f, a) => {
-            let (f, a) = (format_ident!("{f:?}"), l(a));
-            quote!(O::Fun(F::#f, #a))
+            let (f, a) = (format_ident!("{f:?}"), usize_lit(a));
+            return quote!(O::Fun(F::#f, #a));
         }
-        Op::Cmp(c, a, b) => {
-            let (c, a, b) = (format_ident!("{c:?}"), l(a), l(b));
-            quote!(O::Cmp(C::#c, #a, #b))
+        Op::Cmp(c, ..) => {
+            let c = format_ident!("{c:?}");
+            return quote!(O::Cmp(C::#c, #(#slots),*));
         }
-        Op::Select(c, a, b) => {
-            let (c, a, b) = (l(c), l(a), l(b));
-            quote!(O::Select(#c, #a, #b))
-        }
-        Op::Add(a, b)
-        | Op::Sub(a, b)
-        | Op::Mul(a, b)
-        | Op::Div(a, b)
-        | Op::Powf(a, b)
-        | Op::Max(a, b)
-        | Op::Min(a, b)
-        | Op::And(a, b)
-        | Op::Or(a, b) => {
-            let name = match op {
-                Op::Add(..) => "Add",
-                Op::Sub(..) => "Sub",
-                Op::Mul(..) => "Mul",
-                Op::Div(..) => "Div",
-                Op::Powf(..) => "Powf",
-                Op::Max(..) => "Max",
-                Op::Min(..) => "Min",
-                Op::And(..) => "And",
-                _ => "Or",
-            };
-            let (v, a, b) = (format_ident!("{name}"), l(a), l(b));
-            quote!(O::#v(#a, #b))
-        }
-    }
+        Op::Add(..) => "Add",
+        Op::Sub(..) => "Sub",
+        Op::Mul(..) => "Mul",
+        Op::Div(..) => "Div",
+        Op::Neg(..) => "Neg",
+        Op::Powf(..) => "Powf",
+        Op::Sqrt(..) => "Sqrt",
+        Op::Max(..) => "Max",
+        Op::Min(..) => "Min",
+        Op::And(..) => "And",
+        Op::Or(..) => "Or",
+        Op::Not(..) => "Not",
+        Op::Select(..) => "Select",
+    };
+    let name = format_ident!("{name}");
+    quote!(O::#name(#(#slots),*))
 }
 
 /// A symbol's kind as an expression of `SymbolKind` (imported as `K`).
