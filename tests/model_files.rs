@@ -347,3 +347,52 @@ fn report_takes_a_model_file_and_writes_only_inside_its_directory() {
         assert!(out.join(img).is_file(), "{img}");
     }
 }
+
+/// A model file's `#[lagrangian(linearize = …)]` is honoured: the elbow's file read with
+/// `linearize = forward` linearises by forward mode, to the symbolic form's values within
+/// rounding; a bad value is an error at its token.
+#[test]
+fn a_model_files_attribute_chooses_the_linearisation() {
+    let text = include_str!("../models/src/elbow_2dof.rs");
+    assert!(text.contains("#[lagrangian]\n"));
+    let forward_text = text.replacen("#[lagrangian]\n", "#[lagrangian(linearize = forward)]\n", 1);
+    let symbolic = ModelFile::parse("elbow.rs", text)
+        .unwrap()
+        .build("reference")
+        .unwrap();
+    let forward = ModelFile::parse("elbow.rs", &forward_text)
+        .unwrap()
+        .build("reference")
+        .unwrap();
+    for k in 0..3 {
+        let s = state(&symbolic, k);
+        let qdd = vec![0.7, -1.3];
+        let (a, b) = (
+            symbolic.linearize(&s, &qdd).unwrap(),
+            forward.linearize(&s, &qdd).unwrap(),
+        );
+        for (what, x, y) in [
+            ("M", &a.m, &b.m),
+            ("C", &a.c, &b.c),
+            ("K", &a.k, &b.k),
+            ("B_u", &a.b_u, &b.b_u),
+            ("B_ü", &a.b_udd, &b.b_udd),
+            ("F_q", &a.f_q, &b.f_q),
+            ("F_q̈", &a.f_qdd, &b.f_qdd),
+            ("F_u", &a.f_u, &b.f_u),
+        ] {
+            assert!(
+                relative(x.as_slice(), y.as_slice(), 1e-9) < 1e-12,
+                "{what}: {x} against {y}"
+            );
+        }
+        // Not the same computation: forward mode rounds differently somewhere.
+        assert_ne!(a, b, "state {k}: the forward path was not taken");
+    }
+    let bad = text.replacen("#[lagrangian]\n", "#[lagrangian(linearize = fast)]\n", 1);
+    let Err(errors) = ModelFile::parse("elbow.rs", &bad) else {
+        panic!("a bad option is refused")
+    };
+    assert_eq!((errors[0].line, errors[0].column), (49, 26), "{errors:?}");
+    assert!(errors[0].message.contains("`symbolic`"), "{errors:?}");
+}

@@ -12,7 +12,7 @@ use nalgebra::{DMatrix, DVector, Dyn};
 
 use crate::analysis::copy_out;
 use crate::analysis::{DynModel, DynState};
-use crate::codegen::{Compiled, FieldGroup, compile, first_paragraph};
+use crate::codegen::{Compiled, FieldGroup, compile, first_paragraph, linearization_of};
 use crate::equations::{EquationRoots, EquationText};
 use crate::lagrange::{Differentiated, LinearizationMethod, Lowered, SymbolValues};
 use crate::model::{
@@ -199,11 +199,12 @@ impl ModelFile {
                 )]);
             }
         };
+        let linearization = linearization_of(module).map_err(errors)?;
         let mut compiled = compile(module).map_err(errors)?;
         let doc = compiled.source.doc.clone();
         let presets = compiled.presets.clone();
         let name = module.ident.to_string();
-        let definition = Arc::new(Definition::new(&mut compiled));
+        let definition = Arc::new(Definition::new(&mut compiled, linearization));
         Ok(ModelFile {
             name,
             doc,
@@ -229,13 +230,8 @@ impl ModelFile {
 }
 
 impl Definition {
-    fn new(c: &mut Compiled) -> Definition {
-        let lowered = Lowered::build(
-            &mut c.system,
-            &c.equations,
-            &c.rest,
-            LinearizationMethod::Auto,
-        );
+    fn new(c: &mut Compiled, linearization: LinearizationMethod) -> Definition {
+        let lowered = Lowered::build(&mut c.system, &c.equations, &c.rest, linearization);
         let shown = c.equations.presented(&mut c.system.arena);
         let text = EquationText::write(
             &c.system.arena,

@@ -316,6 +316,30 @@ pub fn expand(attr: TokenStream, item: TokenStream) -> syn::Result<TokenStream> 
     ))
 }
 
+/// The linearisation method a module's own `#[lagrangian(…)]` attribute asks for
+/// ([`LinearizationMethod::Auto`] without one): how a model file read at run time honours its
+/// attribute, whose other option, `crate = …`, has no meaning there.
+pub fn linearization_of(module: &ItemMod) -> syn::Result<LinearizationMethod> {
+    match module
+        .attrs
+        .iter()
+        .find(|a| a.path().is_ident("lagrangian"))
+    {
+        Some(syn::Attribute {
+            meta: syn::Meta::List(list),
+            ..
+        }) => Ok(Options::parse(list.tokens.clone())?.linearization),
+        Some(syn::Attribute {
+            meta: syn::Meta::NameValue(nv),
+            ..
+        }) => Err(Error::new_spanned(
+            nv,
+            "the attribute's options are written `#[lagrangian(option = value, …)]`",
+        )),
+        _ => Ok(LinearizationMethod::Auto),
+    }
+}
+
 /// The attribute's options: `#[lagrangian]`, `#[lagrangian(crate = path::to::biovib_core)]`,
 /// `#[lagrangian(linearize = symbolic)]` or `linearize = forward` (see [`LinearizationMethod`]),
 /// separated by commas.
