@@ -67,8 +67,8 @@ impl TapeRef<'_> {
 
 /// [`TapeRef::derivatives`] as a kernel for [`run_widest`], with the thread's buffer of
 /// gradients: instruction i's gradient, when it has one, is `grads[i · dirs ..][.. dirs]`. A
-/// tape of M and f takes some hundreds of kilobytes; allocated and zeroed afresh at each call,
-/// that cost as much as the arithmetic.
+/// tape of M and f takes some hundreds of kilobytes; zeroing a fresh buffer at each call was
+/// 14 % of a profile.
 struct Forward<'a> {
     tape: TapeRef<'a>,
     load: &'a dyn Fn(Sym) -> (f64, Option<usize>),
