@@ -13,14 +13,15 @@ use nalgebra::{DMatrix, DVector};
 mod cli;
 use cli::{biovib, biovib_ok};
 
-/// Largest difference relative to the largest magnitude (at least `floor`).
+/// Largest difference relative to the largest magnitude (at least `floor`); NaN when any pair
+/// differs by NaN, so that no tolerance accepts it (`f64::max` would drop it).
 fn relative(a: &[f64], b: &[f64], floor: f64) -> f64 {
     assert_eq!(a.len(), b.len());
     let scale = b.iter().fold(floor, |m, v| m.max(v.abs()));
     a.iter()
         .zip(b)
         .map(|(x, y)| (x - y).abs() / scale)
-        .fold(0.0, f64::max)
+        .fold(0.0, |e, d| if d > e || d.is_nan() { d } else { e })
 }
 
 /// A state near the rest guess, with velocities and input derivatives.
@@ -349,21 +350,23 @@ fn report_takes_a_model_file_and_writes_only_inside_its_directory() {
 }
 
 /// A model file's `#[lagrangian(linearize = …)]` is honoured: the elbow's file read with
-/// `linearize = forward` linearises by forward mode, to the symbolic form's values within
-/// rounding; a bad value is an error at its token.
+/// `linearize = forward` linearises by forward mode, every block within rounding of the
+/// symbolic form's; a bad value is an error at its token.
 #[test]
 fn a_model_files_attribute_chooses_the_linearisation() {
     let text = include_str!("../models/src/elbow_2dof.rs");
     assert!(text.contains("#[lagrangian]\n"));
     let forward_text = text.replacen("#[lagrangian]\n", "#[lagrangian(linearize = forward)]\n", 1);
-    let symbolic = ModelFile::parse("elbow.rs", text)
-        .unwrap()
-        .build("reference")
-        .unwrap();
-    let forward = ModelFile::parse("elbow.rs", &forward_text)
-        .unwrap()
-        .build("reference")
-        .unwrap();
+    let (symbolic, forward) = (
+        ModelFile::parse("elbow.rs", text).unwrap(),
+        ModelFile::parse("elbow.rs", &forward_text).unwrap(),
+    );
+    assert!(symbolic.symbolic_linearization());
+    assert!(!forward.symbolic_linearization());
+    let (symbolic, forward) = (
+        symbolic.build("reference").unwrap(),
+        forward.build("reference").unwrap(),
+    );
     for k in 0..3 {
         let s = state(&symbolic, k);
         let qdd = vec![0.7, -1.3];
@@ -376,18 +379,20 @@ fn a_model_files_attribute_chooses_the_linearisation() {
             ("C", &a.c, &b.c),
             ("K", &a.k, &b.k),
             ("B_u", &a.b_u, &b.b_u),
+            ("B_u̇", &a.b_ud, &b.b_ud),
             ("B_ü", &a.b_udd, &b.b_udd),
             ("F_q", &a.f_q, &b.f_q),
+            ("F_q̇", &a.f_qd, &b.f_qd),
             ("F_q̈", &a.f_qdd, &b.f_qdd),
             ("F_u", &a.f_u, &b.f_u),
+            ("F_u̇", &a.f_ud, &b.f_ud),
+            ("F_ü", &a.f_udd, &b.f_udd),
         ] {
             assert!(
                 relative(x.as_slice(), y.as_slice(), 1e-9) < 1e-12,
                 "{what}: {x} against {y}"
             );
         }
-        // Not the same computation: forward mode rounds differently somewhere.
-        assert_ne!(a, b, "state {k}: the forward path was not taken");
     }
     let bad = text.replacen("#[lagrangian]\n", "#[lagrangian(linearize = fast)]\n", 1);
     let Err(errors) = ModelFile::parse("elbow.rs", &bad) else {

@@ -139,6 +139,12 @@ where
         o.mass
     );
     assert!(
+        relative_error(lin.m.as_slice(), &flat(&o.mass)) <= tol,
+        "the linearisation's M {} vs oracle {:?}",
+        lin.m,
+        o.mass
+    );
+    assert!(
         relative_error_at_scale(f.as_slice(), &o.forcing, f_scale) <= tol,
         "f {f} vs oracle {:?}",
         o.forcing

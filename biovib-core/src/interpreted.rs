@@ -223,6 +223,13 @@ impl ModelFile {
         })
     }
 
+    /// Whether the model's linearisation is evaluated from its symbolic Jacobians (`true`) or
+    /// differentiated from its tapes at run time (see
+    /// [`LinearizationMethod`]).
+    pub fn symbolic_linearization(&self) -> bool {
+        self.definition.lowered.linearization.is_some()
+    }
+
     /// The model's title: the first paragraph of its documentation.
     pub fn title(&self) -> String {
         first_paragraph(&self.doc)

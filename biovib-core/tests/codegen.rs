@@ -330,6 +330,10 @@ fn the_linearisation_method_follows_the_attribute() {
         bad.contains("`symbolic`") && bad.contains("`forward`"),
         "{bad}"
     );
+    let twice = with("linearize = forward, linearize = symbolic")
+        .unwrap_err()
+        .to_string();
+    assert!(twice.contains("given twice"), "{twice}");
     let unknown = with("linearise = forward").unwrap_err().to_string();
     assert!(unknown.contains("unknown option"), "{unknown}");
 }

@@ -259,13 +259,15 @@ pub fn relative_error(a: &[f64], b: &[f64]) -> f64 {
 
 /// As [`relative_error`], relative to at least `scale`: for quantities that are exactly zero
 /// symbolically but come out of dual-number arithmetic as the round-off of cancelling terms of
-/// size `scale`.
+/// size `scale`. NaN when any pair differs by NaN (a NaN on either side), so that no
+/// tolerance accepts it.
 pub fn relative_error_at_scale(a: &[f64], b: &[f64], scale: f64) -> f64 {
     assert_eq!(a.len(), b.len());
-    let diff = a
-        .iter()
-        .zip(b)
-        .fold(0.0f64, |e, (x, y)| e.max((x - y).abs()));
+    let diff = a.iter().zip(b).fold(0.0f64, |e, (x, y)| {
+        let d = (x - y).abs();
+        // `f64::max` would drop a NaN.
+        if d > e || d.is_nan() { d } else { e }
+    });
     let scale = b.iter().fold(scale, |s, v| s.max(v.abs()));
     if scale > 0.0 { diff / scale } else { diff }
 }

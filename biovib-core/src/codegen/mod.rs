@@ -357,7 +357,14 @@ impl Options {
         if attr.is_empty() {
             return Ok(options);
         }
+        let mut seen: Vec<String> = Vec::new();
         let parser = syn::meta::parser(|meta| {
+            if let Some(name) = meta.path.get_ident().map(|i| i.to_string()) {
+                if seen.contains(&name) {
+                    return Err(meta.error(format!("the option `{name}` is given twice")));
+                }
+                seen.push(name);
+            }
             if meta.path.is_ident("crate") {
                 options.krate = meta.value()?.parse()?;
                 Ok(())

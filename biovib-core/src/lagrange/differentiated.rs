@@ -21,9 +21,9 @@ use crate::symbolic::{SymbolKind, TapeRef};
 /// (2 130 instructions) included, whose equilibrium paths linearise it at every pose.
 pub const SYMBOLIC_LINEARIZATION_LIMIT: usize = 2500;
 
-/// How a model's linearisation is computed: chosen by `#[lagrangian(linearize = …)]`,
-/// [`Auto`](LinearizationMethod::Auto) unless the attribute says otherwise (and for model
-/// files).
+/// How a model's linearisation is computed: chosen by `#[lagrangian(linearize = …)]` (in a
+/// crate or in a model file), [`Auto`](LinearizationMethod::Auto) unless the attribute says
+/// otherwise.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Default)]
 pub enum LinearizationMethod {
     /// [`Symbolic`](Self::Symbolic) up to [`SYMBOLIC_LINEARIZATION_LIMIT`] instructions of M
@@ -34,8 +34,9 @@ pub enum LinearizationMethod {
     /// (3.75 µs for a 16-link pendulum chain), the slowest to compile.
     Symbolic,
     /// Forward-mode differentiation of the tape of M and f at each call ([`Differentiated`]):
-    /// nothing more to derive or compile, at about 12 times the symbolic form's run time (44.5 µs
-    /// for that chain).
+    /// no tape of the Jacobians to build, emit or compile (their expressions are still derived
+    /// with the equations, which is cheap), at about 12 times the symbolic form's run time
+    /// (44.5 µs for that chain).
     Forward,
 }
 
@@ -148,7 +149,7 @@ impl Differentiated<'_> {
         // ∂r/∂x for every direction x of M and f, row by row.
         let dirs = mf.directions;
         let mut residual = vec![0.0; n * dirs];
-        for (i, row) in residual.chunks_exact_mut(dirs).enumerate() {
+        for (i, row) in residual.chunks_exact_mut(dirs.max(1)).enumerate() {
             for j in 0..n {
                 let qdd = at.qdd.get(j).copied().unwrap_or(0.0);
                 if qdd != 0.0 {

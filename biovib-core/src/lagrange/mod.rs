@@ -317,7 +317,7 @@ impl System {
         // The derivatives stay as the chain and product rules give them: evaluated, they are
         // as accurate as the energies as written (an expanded `k·x − k·l0` loses the digits
         // of a small `x − l0`). M alone is expanded, which collapses `sin² + cos²` and is
-        // exact. [`Equations::expanded`] gives the forms that read like hand work.
+        // exact. [`Equations::presented`] gives the forms that read like hand work.
         Ok(Equations {
             massless,
             constraint,

@@ -135,16 +135,18 @@ fn forward_in(
             Op::Fun(f, a) => {
                 let x = r(a);
                 let outer = match f {
-                    Fun::Sin => crate::lanes::sin_cos(x).1,
-                    Fun::Cos => -crate::lanes::sin_cos(x).0,
-                    Fun::Tan => 1.0 + v * v,
-                    Fun::Exp => v,
-                    Fun::Ln => 1.0 / x,
-                    Fun::Abs => super::sign(x),
-                    Fun::Tanh => 1.0 - v * v,
-                    Fun::Sign => 0.0,
+                    Fun::Sin => Some(crate::lanes::sin_cos(x).1),
+                    Fun::Cos => Some(-crate::lanes::sin_cos(x).0),
+                    Fun::Tan => Some(1.0 + v * v),
+                    Fun::Exp => Some(v),
+                    Fun::Ln => Some(1.0 / x),
+                    Fun::Abs => Some(super::sign(x)),
+                    Fun::Tanh => Some(1.0 - v * v),
+                    // Piecewise constant, like the conditions: no gradient at all, rather than
+                    // zero times its argument's (which an infinite one would turn into NaN).
+                    Fun::Sign => None,
                 };
-                scaled(outer, a)
+                outer.map_or([None, None], |c| scaled(c, a))
             }
             Op::Max(a, b) => scaled(1.0, if r(a) >= r(b) { a } else { b }),
             Op::Min(a, b) => scaled(1.0, if r(a) <= r(b) { a } else { b }),
@@ -209,6 +211,7 @@ mod tests {
         "if(x > y, x*x, y*p)",
         "x^-3 + 1/(y*y + 1) + (x*p)^4",
         "p*p + 3",
+        "(x - 3)^sign(y) + sign(x*y)*y",
     ];
 
     fn setup(text: &str) -> (Arena, super::super::Id, [super::super::Sym; 3]) {
