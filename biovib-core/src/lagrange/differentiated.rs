@@ -8,7 +8,7 @@
 //! and one over F_u's tape those along q̈ too: the same quantities as the symbolic blocks, to
 //! rounding, in the same layout.
 
-use super::lowered::{LINEARIZATION_BLOCKS, upper_index};
+use super::lowered::{LINEARIZATION_BLOCKS, block_shape, upper_index};
 use crate::symbolic::{SymbolKind, TapeRef};
 
 /// Largest joint tape of M and f (instructions) whose model gets a symbolic linearisation,
@@ -151,7 +151,7 @@ impl Differentiated<'_> {
         let mut residual = vec![0.0; n * dirs];
         for (i, row) in residual.chunks_exact_mut(dirs.max(1)).enumerate() {
             for j in 0..n {
-                let qdd = at.qdd.get(j).copied().unwrap_or(0.0);
+                let qdd = at.of(SymbolKind::Coord { index: j, order: 2 });
                 if qdd != 0.0 {
                     for (r, g) in row.iter_mut().zip(mf.gradient(upper_index(n, i, j))) {
                         *r += g * qdd;
@@ -168,7 +168,7 @@ impl Differentiated<'_> {
         let (r, f) = ((&residual[..], dirs), (&fu.gradients[..], fu.directions));
         let (u0, f_u0) = (2 * n, 3 * n);
         for (name, rows, cols) in LINEARIZATION_BLOCKS {
-            let (rows, cols) = (size(rows, n, nu), size(cols, n, nu));
+            let (rows, cols) = block_shape(n, nu, rows, cols);
             let ((grads, stride), from, sign) = match name {
                 "c" => (r, n, 1.0),
                 "k" => (r, 0, 1.0),
@@ -189,9 +189,4 @@ impl Differentiated<'_> {
         }
         out
     }
-}
-
-/// The size a block's shape letter stands for.
-fn size(letter: char, n: usize, nu: usize) -> usize {
-    if letter == 'n' { n } else { nu }
 }

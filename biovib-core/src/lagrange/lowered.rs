@@ -186,9 +186,15 @@ impl Lowered {
 
     /// The rows and columns of a linearisation block shape.
     pub fn shape(&self, rows: char, cols: char) -> (usize, usize) {
-        let size = |c: char| if c == 'n' { self.n } else { self.nu };
-        (size(rows), size(cols))
+        block_shape(self.n, self.nu, rows, cols)
     }
+}
+
+/// The rows and columns of a linearisation block shape (see [`LINEARIZATION_BLOCKS`]) with `n`
+/// coordinates and `nu` inputs.
+pub fn block_shape(n: usize, nu: usize, rows: char, cols: char) -> (usize, usize) {
+    let size = |c: char| if c == 'n' { n } else { nu };
+    (size(rows), size(cols))
 }
 
 #[cfg(test)]
