@@ -60,7 +60,7 @@ fn sine(amplitude: f64, f: f64) -> [Signal; 1] {
 }
 
 /// One right-hand side of the 8-DOF model (constant, diagonal M) and of the 8-link chain
-/// (M depends on q), each beside the general path.
+/// (M depends on q, solved by LDLᵀ), each beside the general path.
 fn right_hand_side(c: &mut Criterion) {
     let mut g = c.benchmark_group("right-hand side");
     let hand = hand_arm_8dof::Model::new(hand_arm_8dof::published());
@@ -92,10 +92,29 @@ fn right_hand_side(c: &mut Criterion) {
     let theta: [f64; 8] = std::array::from_fn(|i| 0.3 * (i as f64).sin());
     let omega: [f64; 8] = std::array::from_fn(|i| 0.8 * (2.0 * i as f64).cos());
     let sc = State::<8, 0>::new(theta, omega);
-    g.bench_function("8-link chain, accelerations (M(q), Cholesky)", |b| {
+    g.bench_function("8-link chain, accelerations (M(q), LDLᵀ)", |b| {
         b.iter(|| black_box(&chain).accelerations(black_box(&sc)).unwrap())
     });
+    // The baseline: the same M and f solved by nalgebra's Cholesky of static size.
+    let cholesky = |chain: &chain8::chain8::Model, s: &State<8, 0>| {
+        let (m, f) = chain.mass_and_forcing(s);
+        m.cholesky().expect("positive definite").solve(&f)
+    };
+    g.bench_function("8-link chain, M and f, nalgebra's Cholesky", |b| {
+        b.iter(|| cholesky(black_box(&chain), black_box(&sc)))
+    });
     g.finish();
+    interleaved(
+        "8-link chain right-hand side, LDLᵀ / nalgebra's Cholesky",
+        1000,
+        101,
+        &|| {
+            black_box(cholesky(black_box(&chain), black_box(&sc)));
+        },
+        &|| {
+            black_box(black_box(&chain).accelerations(black_box(&sc)).unwrap());
+        },
+    );
 }
 
 fn chain_params() -> chain8::chain8::Params {

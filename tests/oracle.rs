@@ -19,9 +19,10 @@ use proptest::prelude::*;
 
 pendulum_chain!(chain16, 16);
 
-/// A double pendulum on a support moving horizontally (u), whose inertia the input modulates:
-/// linearised by forward-mode differentiation whatever its size, so that the generated
-/// run-time path is checked with inputs too (B, F_u and an M that depends on u).
+/// A double pendulum on a support moving horizontally (u) and vertically (w), whose inertia u
+/// modulates and whose dampers couple the two inputs' rates: linearised by forward-mode
+/// differentiation whatever its size, so that the generated run-time path is checked with
+/// several inputs too (B's columns, F_u and an M that depends on u).
 #[lagrangian(linearize = forward)]
 #[allow(dead_code)] // the plain-Rust energies are read by the macro only
 mod forward_pendulum {
@@ -38,13 +39,15 @@ mod forward_pendulum {
         pub th: [f64; 2],
     }
 
+    /// The support's horizontal and vertical motion, m.
     pub struct Inputs {
         pub u: f64,
+        pub w: f64,
     }
 
     pub fn kinetic(p: &Params, q: &Coords, v: &Coords, u: &Inputs, du: &Inputs) -> f64 {
         let mut vx = du.u;
-        let mut vy = 0.0;
+        let mut vy = du.w;
         let mut t = 0.0;
         for i in 0..2 {
             vx += p.l[i] * q.th[i].cos() * v.th[i];
@@ -54,15 +57,15 @@ mod forward_pendulum {
         t
     }
 
-    pub fn potential(p: &Params, q: &Coords) -> f64 {
-        let h = -p.l[0] * q.th[0].cos();
+    pub fn potential(p: &Params, q: &Coords, u: &Inputs) -> f64 {
+        let h = u.w - p.l[0] * q.th[0].cos();
         p.m[0] * p.g * h
             + p.m[1] * p.g * (h - p.l[1] * q.th[1].cos())
             + 0.5 * p.k * (q.th[1] - q.th[0]).powi(2)
     }
 
     pub fn dissipation(p: &Params, v: &Coords, du: &Inputs) -> f64 {
-        0.5 * p.c * (v.th[0] - du.u).powi(2)
+        0.5 * p.c * (v.th[0] - du.u).powi(2) + 0.25 * p.c * (v.th[1] - du.w * du.u).powi(2)
     }
 }
 
@@ -373,7 +376,11 @@ proptest! {
             eps: 0.5,
             g: 9.81,
         });
-        check(&model, &state::<2, 1>(&q, &qd, [u[0] * 0.5, u[1] * 2.0, u[2] * 30.0], 0.0));
+        // Two inputs with values of their own, so that each symbol's column and value are
+        // told apart in the emitted static tapes.
+        let mut s = state::<2, 2>(&q, &qd, [u[0] * 0.5, u[1] * 2.0, u[2] * 30.0], 0.0);
+        (s.u[1], s.ud[1], s.udd[1]) = (-0.3 * u[1], 1.5 * u[2], -20.0 * u[0]);
+        check(&model, &s);
     }
 
     #[test]

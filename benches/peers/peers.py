@@ -14,7 +14,7 @@ With --criterion the script then runs the matching criterion benchmarks (`cargo 
 same session and prints biovib's figure and the ratio beside each peer's.
 It first times the chains' C and biovib's scalar call in turn in one process (`cargo bench
 --bench eom` with BIOVIB_PEER_EOM, see benches/eom.rs): those are the ratios to quote.
-Usage: python3 benches/peers/peers.py [--biovib PATH] [--max-links 16] [--criterion] [--json OUT]
+Usage: python3 benches/peers/peers.py [--biovib PATH] [--max-links 16] [--criterion [--native]] [--json OUT]
 """
 import argparse, ctypes, json, os, platform, statistics, subprocess, sys, tempfile, time, timeit
 from pathlib import Path
@@ -124,6 +124,11 @@ def chain_case(sp, np, n, work, binary, repeats):
     run(["gcc", "-O3", "-march=native", "-shared", "-fPIC", str(src), str(work / "harness.c"),
          "-o", str(so), "-lm"])
     t_gcc = time.perf_counter() - t0
+    # The same C for baseline x86-64 (SSE2, as `cargo build` targets by default): the
+    # like-for-like peer of biovib's default build.
+    (work / "baseline").mkdir(exist_ok=True)
+    run(["gcc", "-O3", "-shared", "-fPIC", str(src), str(work / "harness.c"),
+         "-o", str(work / "baseline" / f"libeom{n}.so"), "-lm"])
     lib = ctypes.CDLL(str(so)); dp = ctypes.POINTER(ctypes.c_double)
     lib.eom_bench.restype = ctypes.c_double
     lib.eom_bench.argtypes = [ctypes.c_long, ctypes.c_int, ctypes.c_int] + [dp] * 6
@@ -263,13 +268,28 @@ def criterion_ns(keys):
     return out
 
 
-def interleaved_vs_c(lib_dir):
+def interleaved_vs_c(lib_dir, native):
     """`cargo bench --bench eom` with the compiled C beside it: each chain's scalar call and its C
-    timed in turn in one process (benches/eom.rs), the ratio that the machine's drift cannot tilt."""
-    print("cargo bench --bench eom, interleaved with the C ...", flush=True)
-    out = subprocess.run(["cargo", "bench", "--bench", "eom", "--", "nomatch"], cwd=REPO, check=True,
-                         env=dict(os.environ, BIOVIB_PEER_EOM=str(lib_dir)), capture_output=True, text=True)
-    return [l for l in out.stderr.splitlines() if "SymPy-C" in l or "C against biovib" in l]
+    timed in turn in one process (benches/eom.rs), the ratio that the machine's drift cannot tilt.
+    Three pairings: biovib's default build (baseline x86-64) against the C built for the machine
+    (`-march=native`, the comparison the performance targets name) and against the C built for baseline x86-64,
+    and with `native` both built for the machine (`-C target-cpu=native`, in a build directory
+    of its own so that the default one is not rebuilt)."""
+    runs = [("biovib baseline x86-64, C -march=native", lib_dir, {}),
+            ("biovib baseline x86-64, C baseline x86-64", Path(lib_dir) / "baseline", {})]
+    if native:
+        runs.append(("biovib -C target-cpu=native, C -march=native", lib_dir,
+                     dict(RUSTFLAGS="-C target-cpu=native",
+                          CARGO_TARGET_DIR=str(REPO / "target" / "native"))))
+    lines = []
+    for label, libs, extra in runs:
+        print(f"cargo bench --bench eom, interleaved with the C ({label}) ...", flush=True)
+        out = subprocess.run(["cargo", "bench", "--bench", "eom", "--", "nomatch"], cwd=REPO,
+                             check=True, capture_output=True, text=True,
+                             env=dict(os.environ, BIOVIB_PEER_EOM=str(libs), **extra))
+        lines.append(f"{label}:")
+        lines += ["  " + l for l in out.stderr.splitlines() if "SymPy-C" in l or "C against biovib" in l]
+    return lines
 
 
 def main():
@@ -280,6 +300,9 @@ def main():
     ap.add_argument("--json", metavar="OUT", help="write every figure to this JSON file")
     ap.add_argument("--criterion", action="store_true",
                     help="also run the matching criterion benchmarks and print the ratios")
+    ap.add_argument("--native", action="store_true",
+                    help="with --criterion, also time biovib built for this machine against the C "
+                         "(a second release build of the benchmark, several minutes)")
     args = ap.parse_args()
     binary = str(Path(args.biovib).resolve())
     if not os.access(binary, os.X_OK):
@@ -301,7 +324,7 @@ def main():
                   f"{r['cse_ops']:6d} {r['gcc_s']:6.2f} {r['eval_ns']:14.1f} "
                   f"{r['max_rel_diff_vs_biovib_eval']:15.1e}", flush=True)
         if args.criterion:
-            res["chain_interleaved_vs_c"] = interleaved_vs_c(tmp)
+            res["chain_interleaved_vs_c"] = interleaved_vs_c(tmp, args.native)
     lin = linear_cases(np, scipy, binary, args.repeats); res["hand_arm_8dof"] = lin
     print(f"\nhand-arm-8dof (biovib linearize; A, B rebuilt from M, C, K, B_u.. differ from the JSON's by "
           f"{lin['sign_convention_max_rel_diff_A_B']:.1e}, relative)")

@@ -44,6 +44,8 @@ pub mod catalog;
 
 #[cfg(feature = "numerics")]
 pub mod model;
+#[cfg(feature = "numerics")]
+mod spd;
 
 #[cfg(feature = "codegen")]
 pub mod codegen;

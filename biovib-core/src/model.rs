@@ -5,9 +5,7 @@
 use std::borrow::Cow;
 
 use nalgebra::allocator::Allocator;
-use nalgebra::{
-    Cholesky, Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn, OMatrix, SMatrix, SVector,
-};
+use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, Dim, Dyn, OMatrix, SMatrix, SVector};
 
 use crate::equations::EquationText;
 use crate::lanes::{Isa, LANES, LaneKernel, run_widest};
@@ -400,7 +398,9 @@ impl ConstraintForceJacobians {
     }
 }
 
-/// Solves `M x = f` by Cholesky, with a typed error when M is not positive definite.
+/// Solves `M x = f` for a symmetric M by LDLᵀ (unrolled for the static size, see the crate's
+/// `spd` module), with a typed error when f is not finite or M is not positive definite
+/// (or not finite). Only M's lower triangle is read.
 pub fn solve_spd<const N: usize>(
     m: SMatrix<f64, N, N>,
     f: SVector<f64, N>,
@@ -409,11 +409,8 @@ pub fn solve_spd<const N: usize>(
     if let Some(index) = f.iter().position(|v| !v.is_finite()) {
         return Err(ModelError::NonFiniteForcing { t, index });
     }
-    if m.iter().any(|v| !v.is_finite()) {
-        return Err(ModelError::MassNotPositiveDefinite { t });
-    }
-    let chol = Cholesky::new(m).ok_or(ModelError::MassNotPositiveDefinite { t })?;
-    Ok(chol.solve(&f))
+    // A non-finite entry of M's lower triangle, the part read, makes a pivot non-finite.
+    crate::spd::ldlt_solve(&m, &f).ok_or(ModelError::MassNotPositiveDefinite { t })
 }
 
 /// `M⁻¹ f` for a diagonal M (its off-diagonal entries are not read), with the checks of
@@ -720,7 +717,7 @@ pub trait Lagrangian<const N: usize, const NU: usize>:
     }
 
     /// Accelerations q̈: `M⁻¹ f` (a division by the diagonal when the derived M is diagonal,
-    /// by Cholesky otherwise), or for a model with constraints or massless coordinates the
+    /// by LDLᵀ otherwise, see [`solve_spd`]), or for a model with constraints or massless coordinates the
     /// solution of the full equations (see
     /// [`analysis::accelerations`](crate::analysis::accelerations)).
     fn accelerations(&self, s: &State<N, NU>) -> Result<SVector<f64, N>, ModelError> {

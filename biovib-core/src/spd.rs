@@ -1,0 +1,153 @@
+//! `M x = f` for a symmetric positive definite M of static size, by LDLᵀ: the solve of every
+//! right-hand side of a model whose mass matrix depends on its coordinates.
+//!
+//! nalgebra's `Cholesky` of static size is general code: its loops and its square roots
+//! take 390 ns for an 8 × 8 mass matrix on the development machine, twice the time of the
+//! model's whole M and f (the 8-link pendulum chain, 175 ns). The factorisation here has
+//! constant bounds the compiler unrolls, no square root, one division per pivot, and folds
+//! the forward substitution into the factorisation: 133 ns for the same matrix (a temporary
+//! harness timing both on the chain's M, best of seven runs of two million calls, pinned).
+//! LDLᵀ without pivoting is backward stable for a positive definite M, as Cholesky is.
+
+use nalgebra::{SMatrix, SVector};
+
+/// `M⁻¹ f`, reading the lower triangle of `m`; `None` when a pivot is not positive and finite
+/// (M is not positive definite, or not finite).
+///
+/// Row by row (each needs only the rows above it): with `aᵢⱼ = Lᵢⱼ dⱼ`,
+/// `aᵢⱼ = Mᵢⱼ − Σ_{k<j} aᵢₖ Lⱼₖ`, `Lᵢⱼ = aᵢⱼ / dⱼ`, `dᵢ = Mᵢᵢ − Σ_{k<i} aᵢₖ Lᵢₖ`, and
+/// `yᵢ = fᵢ − Σ_{j<i} Lᵢⱼ yⱼ` (so `y = L⁻¹ f`); then `x = L⁻ᵀ D⁻¹ y`. That is n³/6
+/// multiply-adds, half those of a factorisation that scales each row by its pivot anew.
+#[inline]
+pub(crate) fn ldlt_solve<const N: usize>(
+    m: &SMatrix<f64, N, N>,
+    f: &SVector<f64, N>,
+) -> Option<SVector<f64, N>> {
+    let mut l = [[0.0; N]; N];
+    let mut inverse_pivot = [0.0; N];
+    let mut y = [0.0; N];
+    for i in 0..N {
+        let mut a = [0.0; N];
+        let mut yi = f[i];
+        for j in 0..i {
+            let mut s = m[(i, j)];
+            for k in 0..j {
+                s -= a[k] * l[j][k];
+            }
+            a[j] = s;
+            l[i][j] = s * inverse_pivot[j];
+            yi -= l[i][j] * y[j];
+        }
+        let mut d = m[(i, i)];
+        for k in 0..i {
+            d -= a[k] * l[i][k];
+        }
+        // `!(d > 0)` also catches NaN.
+        if !(d > 0.0 && d.is_finite()) {
+            return None;
+        }
+        inverse_pivot[i] = 1.0 / d;
+        y[i] = yi;
+    }
+    let mut x = SVector::<f64, N>::zeros();
+    for i in (0..N).rev() {
+        let mut s = y[i] * inverse_pivot[i];
+        for k in i + 1..N {
+            s -= l[k][i] * x[k];
+        }
+        x[i] = s;
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// `A Aᵀ + c I` from the entries of A: positive definite for `c > 0`.
+    fn spd<const N: usize>(entries: &[f64], c: f64) -> SMatrix<f64, N, N> {
+        let a = SMatrix::<f64, N, N>::from_fn(|i, j| entries[i * N + j]);
+        a * a.transpose() + SMatrix::identity() * c
+    }
+
+    /// |M x − f| against the sizes of its terms: rounding for a backward-stable solve.
+    fn residual<const N: usize>(
+        m: &SMatrix<f64, N, N>,
+        x: &SVector<f64, N>,
+        f: &SVector<f64, N>,
+    ) -> f64 {
+        let terms = m.abs() * x.abs() + f.abs();
+        (m * x - f)
+            .iter()
+            .zip(terms.iter())
+            .map(|(r, t)| r.abs() / t.max(f64::MIN_POSITIVE))
+            .fold(0.0, f64::max)
+    }
+
+    proptest! {
+        #[test]
+        fn solves_positive_definite_systems_as_cholesky_does(
+            entries in prop::collection::vec(-2.0f64..2.0, 64),
+            rhs in prop::collection::vec(-5.0f64..5.0, 8),
+            c in 0.05f64..3.0,
+        ) {
+            let m = spd::<8>(&entries, c);
+            let f = SVector::<f64, 8>::from_column_slice(&rhs);
+            let x = ldlt_solve(&m, &f).expect("positive definite");
+            let reference = m.cholesky().expect("positive definite").solve(&f);
+            // Both backward stable: each residual is rounding of the terms, and the two
+            // agree to the condition number times rounding.
+            prop_assert!(residual(&m, &x, &f) < 1e-13, "residual {}", residual(&m, &x, &f));
+            let cond = {
+                let e = m.symmetric_eigenvalues();
+                e.max() / e.min()
+            };
+            let gap = (x - reference).amax() / reference.amax();
+            prop_assert!(gap < 1e-15 * cond.max(1.0) * 8.0, "gap {gap}, condition {cond}");
+        }
+    }
+
+    #[test]
+    fn reads_the_lower_triangle_only() {
+        let mut m = spd::<4>(
+            &[
+                0.3, -1.0, 0.5, 2.0, 1.0, 0.2, -0.7, 0.1, 0.4, 0.9, -0.2, 0.6, 1.5, -0.3, 0.8, 0.05,
+            ],
+            0.5,
+        );
+        let f = SVector::<f64, 4>::new(1.0, -2.0, 0.5, 3.0);
+        let x = ldlt_solve(&m, &f).unwrap();
+        for i in 0..4 {
+            for j in i + 1..4 {
+                m[(i, j)] = f64::NAN;
+            }
+        }
+        assert_eq!(ldlt_solve(&m, &f).unwrap(), x);
+    }
+
+    #[test]
+    fn declines_what_is_not_positive_definite() {
+        let f = SVector::<f64, 2>::new(1.0, 1.0);
+        // Indefinite, semidefinite, negative, zero, and not finite.
+        for m in [
+            [[1.0, 2.0], [2.0, 1.0]],
+            [[1.0, 1.0], [1.0, 1.0]],
+            [[-1.0, 0.0], [0.0, 1.0]],
+            [[0.0, 0.0], [0.0, 0.0]],
+            [[f64::NAN, 0.0], [0.0, 1.0]],
+            [[1.0, 0.0], [f64::NAN, 1.0]],
+            [[f64::INFINITY, 0.0], [0.0, 1.0]],
+        ] {
+            let m = SMatrix::<f64, 2, 2>::from_fn(|i, j| m[i][j]);
+            assert_eq!(ldlt_solve(&m, &f), None, "{m}");
+        }
+    }
+
+    #[test]
+    fn one_by_one_is_a_division() {
+        let m = SMatrix::<f64, 1, 1>::new(4.0);
+        let f = SVector::<f64, 1>::new(2.0);
+        assert_eq!(ldlt_solve(&m, &f).unwrap()[0], 0.5);
+    }
+}
