@@ -70,7 +70,7 @@ fn right_hand_side(c: &mut Criterion) {
         u: SVector::from_element(1e-4),
         ..Default::default()
     };
-    g.bench_function("hand-arm-8dof, general (M, f, Cholesky)", |b| {
+    g.bench_function("hand-arm-8dof, general (M, f, LDLᵀ)", |b| {
         b.iter(|| {
             let (m, f) = black_box(&hand).mass_and_forcing(black_box(&s));
             solve_spd(m, f, s.t).unwrap()

@@ -127,7 +127,7 @@ def chain_case(sp, np, n, work, binary, repeats):
     # The same C for baseline x86-64 (SSE2, as `cargo build` targets by default): the
     # like-for-like peer of biovib's default build.
     (work / "baseline").mkdir(exist_ok=True)
-    run(["gcc", "-O3", "-shared", "-fPIC", str(src), str(work / "harness.c"),
+    run(["gcc", "-O3", "-march=x86-64", "-mtune=generic", "-shared", "-fPIC", str(src), str(work / "harness.c"),
          "-o", str(work / "baseline" / f"libeom{n}.so"), "-lm"])
     lib = ctypes.CDLL(str(so)); dp = ctypes.POINTER(ctypes.c_double)
     lib.eom_bench.restype = ctypes.c_double
@@ -281,12 +281,14 @@ def interleaved_vs_c(lib_dir, native):
         runs.append(("biovib -C target-cpu=native, C -march=native", lib_dir,
                      dict(RUSTFLAGS="-C target-cpu=native",
                           CARGO_TARGET_DIR=str(REPO / "target" / "native"))))
+    # The labels name the build: flags from the environment would change it.
+    plain = {k: v for k, v in os.environ.items() if k not in ("RUSTFLAGS", "CARGO_ENCODED_RUSTFLAGS")}
     lines = []
     for label, libs, extra in runs:
         print(f"cargo bench --bench eom, interleaved with the C ({label}) ...", flush=True)
         out = subprocess.run(["cargo", "bench", "--bench", "eom", "--", "nomatch"], cwd=REPO,
                              check=True, capture_output=True, text=True,
-                             env=dict(os.environ, BIOVIB_PEER_EOM=str(libs), **extra))
+                             env=dict(plain, BIOVIB_PEER_EOM=str(libs), **extra))
         lines.append(f"{label}:")
         lines += ["  " + l for l in out.stderr.splitlines() if "SymPy-C" in l or "C against biovib" in l]
     return lines
@@ -304,6 +306,8 @@ def main():
                     help="with --criterion, also time biovib built for this machine against the C "
                          "(a second release build of the benchmark, several minutes)")
     args = ap.parse_args()
+    if args.native and not args.criterion:
+        ap.error("--native needs --criterion (it adds a run of the interleaved comparison)")
     binary = str(Path(args.biovib).resolve())
     if not os.access(binary, os.X_OK):
         sys.exit(f"peers: no biovib binary at {binary}: build it with cargo build --release (or pass --biovib PATH)")

@@ -400,7 +400,7 @@ impl ConstraintForceJacobians {
 
 /// Solves `M x = f` for a symmetric M by LDLᵀ (unrolled for the static size, see the crate's
 /// `spd` module), with a typed error when f is not finite or M is not positive definite
-/// (or not finite). Only M's lower triangle is read.
+/// (or its lower triangle is not finite). Only M's lower triangle is read.
 pub fn solve_spd<const N: usize>(
     m: SMatrix<f64, N, N>,
     f: SVector<f64, N>,

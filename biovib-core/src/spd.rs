@@ -11,8 +11,14 @@
 
 use nalgebra::{SMatrix, SVector};
 
-/// `M⁻¹ f`, reading the lower triangle of `m`; `None` when a pivot is not positive and finite
-/// (M is not positive definite, or not finite).
+/// `M⁻¹ f`, reading the lower triangle of `m`; `None` when a pivot is not a positive normal
+/// number (M is not positive definite, or its lower triangle is not finite).
+///
+/// A non-finite entry always reaches its row's pivot: NaN propagates, and an infinite
+/// `Mᵢⱼ` makes `aᵢⱼ` and `Lᵢⱼ` infinite of one sign (the pivots are positive), so that
+/// `aᵢⱼ Lᵢⱼ` is +∞ and the pivot −∞ or NaN. A positive pivot below the smallest normal
+/// number (≈ 2.2e-308) is declined too: its reciprocal would overflow and turn the solution
+/// into infinities or NaN, where a mass matrix in SI units has no such pivot.
 ///
 /// Row by row (each needs only the rows above it): with `aᵢⱼ = Lᵢⱼ dⱼ`,
 /// `aᵢⱼ = Mᵢⱼ − Σ_{k<j} aᵢₖ Lⱼₖ`, `Lᵢⱼ = aᵢⱼ / dⱼ`, `dᵢ = Mᵢᵢ − Σ_{k<i} aᵢₖ Lᵢₖ`, and
@@ -42,8 +48,8 @@ pub(crate) fn ldlt_solve<const N: usize>(
         for k in 0..i {
             d -= a[k] * l[i][k];
         }
-        // `!(d > 0)` also catches NaN.
-        if !(d > 0.0 && d.is_finite()) {
+        // Normal: neither zero, subnormal, infinite nor NaN.
+        if !(d > 0.0 && d.is_normal()) {
             return None;
         }
         inverse_pivot[i] = 1.0 / d;
@@ -71,18 +77,21 @@ mod tests {
         a * a.transpose() + SMatrix::identity() * c
     }
 
-    /// |M x − f| against the sizes of its terms: rounding for a backward-stable solve.
-    fn residual<const N: usize>(
+    /// The normwise backward error `‖M x − f‖ / (‖M‖ ‖x‖ + ‖f‖)` (∞-norms).
+    fn backward_error<const N: usize>(
         m: &SMatrix<f64, N, N>,
         x: &SVector<f64, N>,
         f: &SVector<f64, N>,
     ) -> f64 {
-        let terms = m.abs() * x.abs() + f.abs();
-        (m * x - f)
-            .iter()
-            .zip(terms.iter())
-            .map(|(r, t)| r.abs() / t.max(f64::MIN_POSITIVE))
-            .fold(0.0, f64::max)
+        let norm = (0..N).map(|i| m.row(i).abs().sum()).fold(0.0, f64::max);
+        (m * x - f).amax() / (norm * x.amax() + f.amax())
+    }
+
+    /// n² ε: LDLᵀ of a positive definite matrix, like Cholesky, is backward stable with a
+    /// normwise backward error of a small multiple of n ε (Higham, *Accuracy and Stability of
+    /// Numerical Algorithms*, 2nd ed., ch. 10); n² ε leaves that multiple room up to n.
+    fn rounding(n: usize) -> f64 {
+        (n * n) as f64 * f64::EPSILON
     }
 
     proptest! {
@@ -96,15 +105,17 @@ mod tests {
             let f = SVector::<f64, 8>::from_column_slice(&rhs);
             let x = ldlt_solve(&m, &f).expect("positive definite");
             let reference = m.cholesky().expect("positive definite").solve(&f);
-            // Both backward stable: each residual is rounding of the terms, and the two
-            // agree to the condition number times rounding.
-            prop_assert!(residual(&m, &x, &f) < 1e-13, "residual {}", residual(&m, &x, &f));
+            // Both backward stable: the backward error is rounding, and the two solutions
+            // agree to the condition number times rounding (a forward error is at most the
+            // condition number times the backward error).
+            let error = backward_error(&m, &x, &f);
+            prop_assert!(error < rounding(8), "backward error {error}");
             let cond = {
                 let e = m.symmetric_eigenvalues();
                 e.max() / e.min()
             };
             let gap = (x - reference).amax() / reference.amax();
-            prop_assert!(gap < 1e-15 * cond.max(1.0) * 8.0, "gap {gap}, condition {cond}");
+            prop_assert!(gap < 2.0 * rounding(8) * cond, "gap {gap}, condition {cond}");
         }
     }
 
@@ -129,18 +140,40 @@ mod tests {
     #[test]
     fn declines_what_is_not_positive_definite() {
         let f = SVector::<f64, 2>::new(1.0, 1.0);
-        // Indefinite, semidefinite, negative, zero, and not finite.
+        // Indefinite, semidefinite, negative, zero, a subnormal pivot, and not finite.
         for m in [
             [[1.0, 2.0], [2.0, 1.0]],
             [[1.0, 1.0], [1.0, 1.0]],
             [[-1.0, 0.0], [0.0, 1.0]],
             [[0.0, 0.0], [0.0, 0.0]],
+            [[1.0, 0.0], [0.0, 1e-310]],
+            [[1e-310, 0.0], [0.0, 1.0]],
             [[f64::NAN, 0.0], [0.0, 1.0]],
             [[1.0, 0.0], [f64::NAN, 1.0]],
             [[f64::INFINITY, 0.0], [0.0, 1.0]],
+            [[1.0, 0.0], [0.0, f64::NEG_INFINITY]],
         ] {
             let m = SMatrix::<f64, 2, 2>::from_fn(|i, j| m[i][j]);
             assert_eq!(ldlt_solve(&m, &f), None, "{m}");
+        }
+    }
+
+    /// Every entry of the lower triangle of a 3 × 3 positive definite matrix set in turn to
+    /// NaN, +∞ and −∞ (in both triangles, as a symmetric M has it): each is declined, the
+    /// last row's too.
+    #[test]
+    fn a_non_finite_entry_anywhere_below_the_diagonal_is_declined() {
+        let base = spd::<3>(&[0.9, -0.4, 0.3, 0.2, 1.1, -0.5, 0.7, 0.1, 0.8], 0.5);
+        let f = SVector::<f64, 3>::new(0.5, -1.0, 2.0);
+        assert!(ldlt_solve(&base, &f).is_some());
+        for i in 0..3 {
+            for j in 0..=i {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut m = base;
+                    (m[(i, j)], m[(j, i)]) = (bad, bad);
+                    assert_eq!(ldlt_solve(&m, &f), None, "{bad} at ({i}, {j})");
+                }
+            }
         }
     }
 
