@@ -83,7 +83,9 @@ fn compare(what: &str, file: &dyn DynModel, compiled: &dyn DynModel) {
         compiled.accelerations(&s, &mut qdd).unwrap();
         let mut qdd1 = vec![0.0; n];
         file.accelerations(&s, &mut qdd1).unwrap();
-        close(&qdd1, &qdd, "q̈");
+        // The same solve of the same M and f (the diagonal's, LDLᵀ, or the constrained
+        // system's): q̈ to the bit too.
+        assert_eq!(qdd1, qdd, "{what} q̈");
         let (l1, l2) = (
             file.linearize(&s, &qdd).unwrap(),
             compiled.linearize(&s, &qdd).unwrap(),

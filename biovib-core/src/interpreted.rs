@@ -605,13 +605,18 @@ impl DynModel for Interpreted {
         if let Some(index) = f.iter().position(|v| !v.is_finite()) {
             return Err(ModelError::NonFiniteForcing { t: s.t, index });
         }
-        if m.iter().any(|v| !v.is_finite()) {
-            return Err(ModelError::MassNotPositiveDefinite { t: s.t });
+        // As the compiled model solves (`Lagrangian::accelerations`), so that the two agree
+        // bit for bit: by the diagonal when the structure says M is diagonal, else by LDLᵀ.
+        let not_positive = ModelError::MassNotPositiveDefinite { t: s.t };
+        let solved = if self.structure().diagonal_mass {
+            crate::spd::diagonal_solve_in(|i| m[(i, i)], f.as_mut_slice())
+        } else {
+            crate::spd::ldlt_solve_dynamic(&m, f.as_mut_slice())
+        };
+        if !solved {
+            return Err(not_positive);
         }
-        let chol = m
-            .cholesky()
-            .ok_or(ModelError::MassNotPositiveDefinite { t: s.t })?;
-        copy_out(chol.solve(&f).as_slice(), qdd, "the accelerations")
+        copy_out(f.as_slice(), qdd, "the accelerations")
     }
     fn input_forces(&self, s: &DynState, qdd: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
         self.check_with(s, qdd)?;

@@ -423,13 +423,8 @@ pub fn solve_diagonal<const N: usize>(
     if let Some(index) = f.iter().position(|v| !v.is_finite()) {
         return Err(ModelError::NonFiniteForcing { t, index });
     }
-    for i in 0..N {
-        let d = m[(i, i)];
-        // `!(d > 0)` also catches NaN.
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(ModelError::MassNotPositiveDefinite { t });
-        }
-        f[i] /= d;
+    if !crate::spd::diagonal_solve_in(|i| m[(i, i)], f.as_mut_slice()) {
+        return Err(ModelError::MassNotPositiveDefinite { t });
     }
     Ok(f)
 }

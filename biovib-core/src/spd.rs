@@ -1,18 +1,70 @@
-//! `M x = f` for a symmetric positive definite M of static size, by LDLᵀ: the solve of every
-//! right-hand side of a model whose mass matrix depends on its coordinates.
+//! `M x = f` for a symmetric positive definite M by LDLᵀ: the solve of every right-hand side
+//! of a model whose mass matrix depends on its coordinates, compiled ([`ldlt_solve`], static
+//! size) or read from a model file ([`ldlt_solve_dynamic`]). Both run one [`solve_in`], so a
+//! model file's accelerations equal its compiled model's bit for bit (their M and f do).
 //!
 //! nalgebra's `Cholesky` of static size is general code: its loops and its square roots
 //! take 390 ns for an 8 × 8 mass matrix on the development machine, twice the time of the
 //! model's whole M and f (the 8-link pendulum chain, 175 ns). The factorisation here has
-//! constant bounds the compiler unrolls, no square root, one division per pivot, and folds
-//! the forward substitution into the factorisation: 133 ns for the same matrix (a temporary
-//! harness timing both on the chain's M, best of seven runs of two million calls, pinned).
-//! LDLᵀ without pivoting is backward stable for a positive definite M, as Cholesky is.
+//! constant bounds the compiler unrolls (the static size reaches [`solve_in`] through
+//! inlining), no square root, one division per pivot, and folds the forward substitution into
+//! the factorisation: 133 ns for the same matrix (a temporary harness timing both on the
+//! chain's M, best of seven runs of two million calls, pinned). LDLᵀ without pivoting is
+//! backward stable for a positive definite M, as Cholesky is.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{DMatrix, SMatrix, SVector};
 
-/// `M⁻¹ f`, reading the lower triangle of `m`; `None` when a pivot is not a positive normal
-/// number (M is not positive definite, or its lower triangle is not finite).
+/// `M⁻¹ f` for M of static size (see [`solve_in`]); `None` when M is not positive definite or
+/// its lower triangle is not finite.
+#[inline]
+pub(crate) fn ldlt_solve<const N: usize>(
+    m: &SMatrix<f64, N, N>,
+    f: &SVector<f64, N>,
+) -> Option<SVector<f64, N>> {
+    let mut l = [[0.0; N]; N];
+    let mut row = [0.0; N];
+    let mut inverse_pivot = [0.0; N];
+    let mut x = *f;
+    let solved = solve_in(
+        N,
+        |i, j| m[(i, j)],
+        x.as_mut_slice(),
+        l.as_flattened_mut(),
+        &mut row,
+        &mut inverse_pivot,
+    );
+    solved.then_some(x)
+}
+
+/// [`ldlt_solve`] for M of any size: `f` becomes `M⁻¹ f`; `false` (and `f` undefined) when M
+/// is not positive definite or its lower triangle is not finite.
+pub(crate) fn ldlt_solve_dynamic(m: &DMatrix<f64>, f: &mut [f64]) -> bool {
+    let n = m.nrows();
+    debug_assert!(m.is_square() && f.len() == n);
+    let (mut l, mut row, mut inverse_pivot) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
+    solve_in(n, |i, j| m[(i, j)], f, &mut l, &mut row, &mut inverse_pivot)
+}
+
+/// `x ← D⁻¹ x` for the diagonal `d(i)` of a diagonal M; `false` when an entry of the
+/// diagonal is not positive and finite. The compiled and the model-file solves of a diagonal
+/// M both run it.
+#[inline(always)]
+pub(crate) fn diagonal_solve_in(d: impl Fn(usize) -> f64, x: &mut [f64]) -> bool {
+    for (i, v) in x.iter_mut().enumerate() {
+        let d = d(i);
+        // `!(d > 0)` also catches NaN.
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        *v /= d;
+    }
+    true
+}
+
+/// `x ← M⁻¹ x` for the n × n matrix whose entries `m(i, j)` gives, reading its lower triangle
+/// only; `false` when a pivot is not a positive normal number (M is not positive definite, or
+/// its lower triangle is not finite). `l` (n², L row by row), `row` and `inverse_pivot` (n)
+/// are scratch; each entry is written before it is read, so their contents do not matter.
 ///
 /// A non-finite entry always reaches its row's pivot: NaN propagates, and an infinite
 /// `Mᵢⱼ` makes `aᵢⱼ` and `Lᵢⱼ` infinite of one sign (the pivots are positive), so that
@@ -22,48 +74,54 @@ use nalgebra::{SMatrix, SVector};
 ///
 /// Row by row (each needs only the rows above it): with `aᵢⱼ = Lᵢⱼ dⱼ`,
 /// `aᵢⱼ = Mᵢⱼ − Σ_{k<j} aᵢₖ Lⱼₖ`, `Lᵢⱼ = aᵢⱼ / dⱼ`, `dᵢ = Mᵢᵢ − Σ_{k<i} aᵢₖ Lᵢₖ`, and
-/// `yᵢ = fᵢ − Σ_{j<i} Lᵢⱼ yⱼ` (so `y = L⁻¹ f`); then `x = L⁻ᵀ D⁻¹ y`. That is n³/6
-/// multiply-adds, half those of a factorisation that scales each row by its pivot anew.
-#[inline]
-pub(crate) fn ldlt_solve<const N: usize>(
-    m: &SMatrix<f64, N, N>,
-    f: &SVector<f64, N>,
-) -> Option<SVector<f64, N>> {
-    let mut l = [[0.0; N]; N];
-    let mut inverse_pivot = [0.0; N];
-    let mut y = [0.0; N];
-    for i in 0..N {
-        let mut a = [0.0; N];
-        let mut yi = f[i];
+/// `yᵢ = xᵢ − Σ_{j<i} Lᵢⱼ yⱼ` (so `y = L⁻¹ x`, written over x); then `x = L⁻ᵀ D⁻¹ y`. That is
+/// n³/6 multiply-adds, half those of a factorisation that scales each row by its pivot anew.
+#[inline(always)]
+fn solve_in(
+    n: usize,
+    m: impl Fn(usize, usize) -> f64,
+    x: &mut [f64],
+    l: &mut [f64],
+    row: &mut [f64],
+    inverse_pivot: &mut [f64],
+) -> bool {
+    let (x, l, a, inverse_pivot) = (
+        &mut x[..n],
+        &mut l[..n * n],
+        &mut row[..n],
+        &mut inverse_pivot[..n],
+    );
+    for i in 0..n {
+        let mut yi = x[i];
         for j in 0..i {
-            let mut s = m[(i, j)];
+            let mut s = m(i, j);
             for k in 0..j {
-                s -= a[k] * l[j][k];
+                s -= a[k] * l[j * n + k];
             }
             a[j] = s;
-            l[i][j] = s * inverse_pivot[j];
-            yi -= l[i][j] * y[j];
+            let lij = s * inverse_pivot[j];
+            l[i * n + j] = lij;
+            yi -= lij * x[j];
         }
-        let mut d = m[(i, i)];
+        let mut d = m(i, i);
         for k in 0..i {
-            d -= a[k] * l[i][k];
+            d -= a[k] * l[i * n + k];
         }
         // Normal: neither zero, subnormal, infinite nor NaN.
         if !(d > 0.0 && d.is_normal()) {
-            return None;
+            return false;
         }
         inverse_pivot[i] = 1.0 / d;
-        y[i] = yi;
+        x[i] = yi;
     }
-    let mut x = SVector::<f64, N>::zeros();
-    for i in (0..N).rev() {
-        let mut s = y[i] * inverse_pivot[i];
-        for k in i + 1..N {
-            s -= l[k][i] * x[k];
+    for i in (0..n).rev() {
+        let mut s = x[i] * inverse_pivot[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * x[k];
         }
         x[i] = s;
     }
-    Some(x)
+    true
 }
 
 #[cfg(test)]
@@ -175,6 +233,25 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_dynamic_solve_is_the_static_one() {
+        let m = spd::<5>(
+            &[
+                0.3, -1.0, 0.5, 2.0, 1.0, 0.2, -0.7, 0.1, 0.4, 0.9, -0.2, 0.6, 1.5, -0.3, 0.8,
+                0.05, 0.7, -0.9, 0.3, 0.2, 1.2, -0.4, 0.6, 0.1, -0.8,
+            ],
+            0.3,
+        );
+        let f = SVector::<f64, 5>::new(1.0, -2.0, 0.5, 3.0, -0.25);
+        let mut x = f.as_slice().to_vec();
+        let dynamic = DMatrix::from_fn(5, 5, |i, j| m[(i, j)]);
+        assert!(ldlt_solve_dynamic(&dynamic, &mut x));
+        assert_eq!(x, ldlt_solve(&m, &f).unwrap().as_slice());
+        let mut indefinite = dynamic.clone();
+        indefinite[(4, 4)] = -1.0;
+        assert!(!ldlt_solve_dynamic(&indefinite, &mut x));
     }
 
     #[test]
