@@ -602,19 +602,16 @@ impl DynModel for Interpreted {
         let mut m = DMatrix::zeros(l.n, l.n);
         let mut f = DVector::zeros(l.n);
         self.mass_and_forcing(s, &mut m, &mut f)?;
-        if let Some(index) = f.iter().position(|v| !v.is_finite()) {
-            return Err(ModelError::NonFiniteForcing { t: s.t, index });
-        }
+        crate::model::finite_forcing(f.as_slice(), s.t)?;
         // As the compiled model solves (`Lagrangian::accelerations`), so that the two agree
         // bit for bit: by the diagonal when the structure says M is diagonal, else by LDLᵀ.
-        let not_positive = ModelError::MassNotPositiveDefinite { t: s.t };
         let solved = if self.structure().diagonal_mass {
             crate::spd::diagonal_solve_in(|i| m[(i, i)], f.as_mut_slice())
         } else {
             crate::spd::ldlt_solve_dynamic(&m, f.as_mut_slice())
         };
         if !solved {
-            return Err(not_positive);
+            return Err(ModelError::MassNotPositiveDefinite { t: s.t });
         }
         copy_out(f.as_slice(), qdd, "the accelerations")
     }

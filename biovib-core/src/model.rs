@@ -398,6 +398,15 @@ impl ConstraintForceJacobians {
     }
 }
 
+/// `NonFiniteForcing` at the first value of `f` that is not finite (a forcing, or what the
+/// caller computed from one), at time `t` (s).
+pub(crate) fn finite_forcing(f: &[f64], t: f64) -> Result<(), ModelError> {
+    match f.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(ModelError::NonFiniteForcing { t, index }),
+        None => Ok(()),
+    }
+}
+
 /// Solves `M x = f` for a symmetric M by LDLᵀ (unrolled for the static size, see the crate's
 /// `spd` module), with a typed error when f is not finite or M is not positive definite
 /// (or its lower triangle is not finite). Only M's lower triangle is read.
@@ -406,9 +415,7 @@ pub fn solve_spd<const N: usize>(
     f: SVector<f64, N>,
     t: f64,
 ) -> Result<SVector<f64, N>, ModelError> {
-    if let Some(index) = f.iter().position(|v| !v.is_finite()) {
-        return Err(ModelError::NonFiniteForcing { t, index });
-    }
+    finite_forcing(f.as_slice(), t)?;
     // A non-finite entry of M's lower triangle, the part read, makes a pivot non-finite.
     crate::spd::ldlt_solve(&m, &f).ok_or(ModelError::MassNotPositiveDefinite { t })
 }
@@ -420,9 +427,7 @@ pub fn solve_diagonal<const N: usize>(
     mut f: SVector<f64, N>,
     t: f64,
 ) -> Result<SVector<f64, N>, ModelError> {
-    if let Some(index) = f.iter().position(|v| !v.is_finite()) {
-        return Err(ModelError::NonFiniteForcing { t, index });
-    }
+    finite_forcing(f.as_slice(), t)?;
     if !crate::spd::diagonal_solve_in(|i| m[(i, i)], f.as_mut_slice()) {
         return Err(ModelError::MassNotPositiveDefinite { t });
     }

@@ -9,7 +9,9 @@
 //! constant bounds the compiler unrolls (the static size reaches [`solve_in`] through
 //! inlining), no square root, one division per pivot, and folds the forward substitution into
 //! the factorisation: 133 ns for the same matrix (a temporary harness timing both on the
-//! chain's M, best of seven runs of two million calls, pinned). LDLᵀ without pivoting is
+//! chain's M, best of seven runs of two million calls, pinned; measured before the static
+//! solve shared [`solve_in`] with the dynamic one, after which the criterion benchmark of
+//! the chain's right-hand side was unchanged). LDLᵀ without pivoting is
 //! backward stable for a positive definite M, as Cholesky is.
 
 use nalgebra::{DMatrix, SMatrix, SVector};
@@ -38,6 +40,8 @@ pub(crate) fn ldlt_solve<const N: usize>(
 
 /// [`ldlt_solve`] for M of any size: `f` becomes `M⁻¹ f`; `false` (and `f` undefined) when M
 /// is not positive definite or its lower triangle is not finite.
+// Model files (the interpreter, features `codegen` and `numerics`) are its only callers.
+#[cfg_attr(not(feature = "codegen"), allow(dead_code))]
 pub(crate) fn ldlt_solve_dynamic(m: &DMatrix<f64>, f: &mut [f64]) -> bool {
     let n = m.nrows();
     debug_assert!(m.is_square() && f.len() == n);

@@ -91,9 +91,7 @@ impl Dynamics {
             }
         }
         model.mass_and_forcing(s, &mut self.m, &mut self.f)?;
-        if let Some(index) = self.f.iter().position(|v| !v.is_finite()) {
-            return Err(ModelError::NonFiniteForcing { t: s.t, index });
-        }
+        crate::model::finite_forcing(self.f.as_slice(), s.t)?;
         if !model.massless().is_empty() {
             return massless_accelerations(model, s, &self.m, &self.f, qdd);
         }
@@ -479,9 +477,7 @@ impl MasslessSolver {
         let mut fresh = false;
         for _ in 0..MASSLESS_STEPS {
             model.forcing(s, &mut self.f)?;
-            if let Some(index) = self.f.iter().position(|v| !v.is_finite()) {
-                return Err(ModelError::NonFiniteForcing { t: s.t, index });
-            }
+            crate::model::finite_forcing(self.f.as_slice(), s.t)?;
             let fz = DVector::from_iterator(self.z.len(), self.z.iter().map(|&i| self.f[i]));
             let size = fz.amax();
             if size <= 1e-14 * max_abs(&self.f).max(f64::MIN_POSITIVE) || size == 0.0 {

@@ -197,10 +197,7 @@ impl<'a> FirstOrder<'a> {
         for (d, &i) in dy[n..].iter_mut().zip(&self.massive) {
             *d = qdd[i];
         }
-        if let Some(index) = dy.iter().position(|v| !v.is_finite()) {
-            return Err(ModelError::NonFiniteForcing { t, index });
-        }
-        Ok(())
+        crate::model::finite_forcing(dy, t)
     }
 
     /// q̈ of a model without constraints and massless coordinates: with M factored once
