@@ -12,6 +12,8 @@ use biovib_core::{DynModel, DynState};
 use nalgebra::{DMatrix, DVector};
 
 const RTOL: f64 = 1e-8;
+/// The tolerance of the nonlinear models' reference runs.
+const REFERENCE_RTOL: f64 = 1e-11;
 
 /// Every damping parameter (unit N·s/m or N·m·s/rad) set to zero.
 fn undamped(model: &mut dyn DynModel) {
@@ -154,82 +156,96 @@ fn options(method: Method, rtol: f64) -> Options {
     }
 }
 
+// Two tests, so that the two halves run in parallel.
 #[test]
-fn auto_meets_the_tolerance_on_every_model() {
+fn auto_meets_the_tolerance_on_every_damped_model() {
+    auto_meets_the_tolerance(true);
+}
+
+#[test]
+fn auto_meets_the_tolerance_with_every_damper_removed() {
+    auto_meets_the_tolerance(false);
+}
+
+fn auto_meets_the_tolerance(damped: bool) {
     let catalog = models::catalog();
     for info in catalog.iter() {
         for preset in &info.presets {
-            for damped in [true, false] {
-                let mut model = info.build(preset).unwrap();
-                if !damped {
-                    undamped(model.as_mut());
-                }
-                let what = format!(
-                    "{} {preset} ({})",
-                    info.id,
-                    if damped { "damped" } else { "C = 0" }
-                );
-                let model = model.as_ref();
-                let n = model.dof();
-                // A model without freedom is not integrated (see the constraints tests); a
-                // massless coordinate needs its damper.
-                if model.constraint_count() == n || (!damped && !model.massless().is_empty()) {
-                    continue;
-                }
-                if !model.massless().is_empty() {
-                    steady_state(model, &what);
-                    continue;
-                }
-                let q_eq = equilibrium(model).unwrap().q;
-                let f1 = modal_analysis(model).unwrap().undamped.freq_hz[0];
-                // Free vibration from a displaced state, driven at 1.3 f₁ on top.
-                let mut y0 = q_eq.clone();
-                y0[0] += 1e-3;
-                y0[n - 1] -= 1e-3;
-                y0.extend(vec![0.0; n]);
-                let (amp, omega) = (1e-3, std::f64::consts::TAU * 1.3 * f1);
-                let signals = if model.input_count() > 0 {
-                    let mut v = vec![Signal::Zero; model.input_count()];
-                    v[0] = Signal::Sines(vec![Sine {
-                        amplitude: amp,
-                        frequency_hz: 1.3 * f1,
-                        phase_rad: 0.0,
-                    }]);
-                    v
-                } else {
-                    Vec::new()
-                };
-                let run = |o: &Options| {
-                    let r = simulate_dyn(model, &signals, &y0[..n], &y0[n..], o)
-                        .unwrap_or_else(|e| panic!("{what}: {e}"));
-                    let ys: Vec<Vec<f64>> =
-                        r.q.iter()
-                            .zip(&r.qd)
-                            .map(|(q, qd)| q.iter().chain(qd).copied().collect())
-                            .collect();
-                    (ys, r.method)
-                };
-                let (auto, method) = run(&options(Method::Auto, RTOL));
-                let reference = if model.structure().linear {
-                    assert_eq!(method, Method::Exact, "{what}");
-                    exponential_reference(model, amp, omega, &y0, 0.01, auto.len())
-                } else {
-                    run(&options(Method::Tsit45, 1e-13)).0
-                };
-                let err = relative_error(&auto, &reference);
-                eprintln!("{what}: {method:?} {err:.1e}");
-                // Exact stepping is exact to rounding (the reference's own accuracy is about
-                // 1e-12 here); the integrators of the nonlinear models meet the promise.
-                let bound = if method == Method::Exact {
-                    1e-10
-                } else {
-                    100.0 * RTOL
-                };
-                assert!(
-                    err <= bound,
-                    "{what}: {method:?} is {err:.1e} of the amplitude off"
-                );
+            let mut model = info.build(preset).unwrap();
+            if !damped {
+                undamped(model.as_mut());
             }
+            let what = format!(
+                "{} {preset} ({})",
+                info.id,
+                if damped { "damped" } else { "C = 0" }
+            );
+            let model = model.as_ref();
+            let n = model.dof();
+            // A model without freedom is not integrated (see the constraints tests); a
+            // massless coordinate needs its damper.
+            if model.constraint_count() == n || (!damped && !model.massless().is_empty()) {
+                continue;
+            }
+            if !model.massless().is_empty() {
+                steady_state(model, &what);
+                continue;
+            }
+            let q_eq = equilibrium(model).unwrap().q;
+            let f1 = modal_analysis(model).unwrap().undamped.freq_hz[0];
+            // Free vibration from a displaced state, driven at 1.3 f₁ on top.
+            let mut y0 = q_eq.clone();
+            y0[0] += 1e-3;
+            y0[n - 1] -= 1e-3;
+            y0.extend(vec![0.0; n]);
+            let (amp, omega) = (1e-3, std::f64::consts::TAU * 1.3 * f1);
+            let signals = if model.input_count() > 0 {
+                let mut v = vec![Signal::Zero; model.input_count()];
+                v[0] = Signal::Sines(vec![Sine {
+                    amplitude: amp,
+                    frequency_hz: 1.3 * f1,
+                    phase_rad: 0.0,
+                }]);
+                v
+            } else {
+                Vec::new()
+            };
+            let run = |o: &Options| {
+                let r = simulate_dyn(model, &signals, &y0[..n], &y0[n..], o)
+                    .unwrap_or_else(|e| panic!("{what}: {e}"));
+                let ys: Vec<Vec<f64>> =
+                    r.q.iter()
+                        .zip(&r.qd)
+                        .map(|(q, qd)| q.iter().chain(qd).copied().collect())
+                        .collect();
+                (ys, r.method)
+            };
+            let (auto, method) = run(&options(Method::Auto, RTOL));
+            let reference = if model.structure().linear {
+                assert_eq!(method, Method::Exact, "{what}");
+                exponential_reference(model, amp, omega, &y0, 0.01, auto.len())
+            } else {
+                // A reference 1000 times tighter than the run it checks. Against a run at
+                // 1e-13 (100^(1/5) = 2.5 times the steps) it is off by ≤ 1e-9 of the
+                // amplitude on the unconstrained models and by ≤ 9e-8 on the knees, whose
+                // tension-only ligaments and constraints keep every run from converging at
+                // its order (their runs at 1e-12 are off by up to 5e-8 too): 11 times below
+                // the bound of 100 × rtol.
+                run(&options(Method::Tsit45, REFERENCE_RTOL)).0
+            };
+            let err = relative_error(&auto, &reference);
+            eprintln!("{what}: {method:?} {err:.1e}");
+            // Exact stepping is exact to rounding (the reference's own accuracy is about
+            // 1e-12 here); the integrators of the nonlinear models meet the promise.
+            let bound = if method == Method::Exact {
+                1e-10
+            } else {
+                100.0 * RTOL
+            };
+            assert!(
+                err <= bound,
+                "{what}: {method:?} is {err:.1e} of the amplitude off"
+            );
         }
     }
 }
