@@ -1,6 +1,7 @@
 //! The accelerations (and multipliers) of the 8-link chain in Cartesian coordinates, from the
 //! KKT system of its 16 coordinates and 8 rods, against the same chain in its 8 angles
-//! (Cholesky of the 8 × 8 mass matrix).
+//! (LDLᵀ of the 8 × 8 mass matrix); and 1 s of the Cartesian chain swinging with Tsit45, whose
+//! right-hand sides solve the KKT system in storage kept through the run.
 
 #[path = "../tests/common/chain8.rs"]
 mod chain8;
@@ -9,7 +10,7 @@ mod chain8_cartesian;
 
 use std::hint::black_box;
 
-use biovib_core::analysis::{DynModel, DynState, Erased};
+use biovib_core::analysis::{DynModel, DynState, Erased, Method, Options, simulate_into};
 use biovib_core::{Lagrangian, State};
 use chain8::chain8 as angles;
 use chain8_cartesian::chain8_cartesian as cartesian;
@@ -75,6 +76,35 @@ fn bench(c: &mut Criterion) {
                 acc += qdd[15];
             }
             acc
+        })
+    });
+    g.finish();
+    let mut g = c.benchmark_group("8-link chain in Cartesian coordinates");
+    g.sample_size(10);
+    let start = &states[0].1;
+    let options = Options {
+        method: Method::Tsit45,
+        t_end: 1.0,
+        dt_out: 0.01,
+        ..Options::default()
+    };
+    g.bench_function("1 s swinging, Tsit45", |b| {
+        b.iter(|| {
+            let mut last = 0.0;
+            simulate_into(
+                black_box(&constrained),
+                &[],
+                &start.q,
+                &start.qd,
+                &options,
+                &mut |_| {},
+                &mut |sample| {
+                    last = sample.q()[15];
+                    Ok(())
+                },
+            )
+            .unwrap();
+            last
         })
     });
     g.finish();

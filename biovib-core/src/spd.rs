@@ -2,6 +2,9 @@
 //! of a model whose mass matrix depends on its coordinates, compiled ([`ldlt_solve`], static
 //! size) or read from a model file ([`ldlt_solve_dynamic`]). Both run one [`solve_in`], so a
 //! model file's accelerations equal its compiled model's bit for bit (their M and f do).
+//! [`Ldlt`] runs it too and keeps the factors for more right-hand sides: the KKT systems of
+//! constrained models (M and the Schur complement of the constraints, with one right-hand side
+//! per constraint) and the constant M an integrator factors once.
 //!
 //! nalgebra's `Cholesky` of static size is general code: its loops and its square roots
 //! take 390 ns for an 8 × 8 mass matrix on the development machine, twice the time of the
@@ -43,10 +46,68 @@ pub(crate) fn ldlt_solve<const N: usize>(
 // Model files (the interpreter, features `codegen` and `numerics`) are its only callers.
 #[cfg_attr(not(feature = "codegen"), allow(dead_code))]
 pub(crate) fn ldlt_solve_dynamic(m: &DMatrix<f64>, f: &mut [f64]) -> bool {
-    let n = m.nrows();
-    debug_assert!(m.is_square() && f.len() == n);
-    let (mut l, mut row, mut inverse_pivot) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
-    solve_in(n, |i, j| m[(i, j)], f, &mut l, &mut row, &mut inverse_pivot)
+    Ldlt::with_size(m.nrows()).factor_solve(m, f)
+}
+
+/// The LDLᵀ factors of a positive definite matrix of run-time size, kept to solve more
+/// right-hand sides: the KKT systems of constrained models (M, then the Schur complement, each
+/// with several right-hand sides) and the constant M an integrator factors once. Its storage
+/// is allocated once, by [`Ldlt::with_size`]; factoring and solving allocate nothing.
+#[derive(Clone, Debug)]
+pub(crate) struct Ldlt {
+    n: usize,
+    /// L row by row (`l[i n + j]`, j < i).
+    l: Vec<f64>,
+    row: Vec<f64>,
+    /// 1/dᵢ.
+    inverse_pivot: Vec<f64>,
+}
+
+impl Ldlt {
+    /// Storage for the factors of an n × n matrix.
+    pub(crate) fn with_size(n: usize) -> Self {
+        Ldlt {
+            n,
+            l: vec![0.0; n * n],
+            row: vec![0.0; n],
+            inverse_pivot: vec![0.0; n],
+        }
+    }
+
+    /// Factors `m` (its lower triangle; n × n) and solves `x ← M⁻¹ x` on the way, by
+    /// [`solve_in`]: `false` (the factors and x undefined) when M is not positive definite or
+    /// its lower triangle is not finite.
+    pub(crate) fn factor_solve(&mut self, m: &DMatrix<f64>, x: &mut [f64]) -> bool {
+        debug_assert!(m.nrows() == self.n && m.ncols() == self.n && x.len() == self.n);
+        solve_in(
+            self.n,
+            |i, j| m[(i, j)],
+            x,
+            &mut self.l,
+            &mut self.row,
+            &mut self.inverse_pivot,
+        )
+    }
+
+    /// `x ← M⁻¹ x` with the factors of the last successful [`Ldlt::factor_solve`].
+    pub(crate) fn solve(&self, x: &mut [f64]) {
+        let (n, l) = (self.n, &self.l[..]);
+        let x = &mut x[..n];
+        for i in 0..n {
+            let mut yi = x[i];
+            for j in 0..i {
+                yi -= l[i * n + j] * x[j];
+            }
+            x[i] = yi;
+        }
+        back_substitute(n, l, &self.inverse_pivot, x);
+    }
+
+    /// The smallest pivot dᵢ of the last successful factorisation (the square of Cholesky's
+    /// smallest diagonal entry); +∞ for a 0 × 0 matrix.
+    pub(crate) fn smallest_pivot(&self) -> f64 {
+        1.0 / self.inverse_pivot.iter().copied().fold(0.0, f64::max)
+    }
 }
 
 /// `x ← D⁻¹ x` for the diagonal `d(i)` of a diagonal M; `false` when an entry of the
@@ -118,6 +179,13 @@ fn solve_in(
         inverse_pivot[i] = 1.0 / d;
         x[i] = yi;
     }
+    back_substitute(n, l, inverse_pivot, x);
+    true
+}
+
+/// `x ← L⁻ᵀ D⁻¹ x` for the factors [`solve_in`] leaves in `l` and `inverse_pivot`.
+#[inline(always)]
+fn back_substitute(n: usize, l: &[f64], inverse_pivot: &[f64], x: &mut [f64]) {
     for i in (0..n).rev() {
         let mut s = x[i] * inverse_pivot[i];
         for k in i + 1..n {
@@ -125,7 +193,6 @@ fn solve_in(
         }
         x[i] = s;
     }
-    true
 }
 
 #[cfg(test)]
@@ -256,6 +323,36 @@ mod tests {
         let mut indefinite = dynamic.clone();
         indefinite[(4, 4)] = -1.0;
         assert!(!ldlt_solve_dynamic(&indefinite, &mut x));
+    }
+
+    /// The kept factors solve every further right-hand side as a fresh factorisation would, to
+    /// the bit (the forward substitution runs in the same order), and their smallest pivot is
+    /// Cholesky's smallest diagonal entry squared.
+    #[test]
+    fn kept_factors_solve_more_right_hand_sides() {
+        let m = spd::<6>(
+            &(0..36)
+                .map(|k| ((k * 7 % 11) as f64 - 5.0) / 3.0)
+                .collect::<Vec<_>>(),
+            0.05,
+        );
+        let dynamic = DMatrix::from_fn(6, 6, |i, j| m[(i, j)]);
+        let mut factors = Ldlt::with_size(6);
+        let mut first = vec![1.0, 0.0, -2.0, 0.5, 3.0, 1.0];
+        assert!(factors.factor_solve(&dynamic, &mut first));
+        for k in 0..6 {
+            let rhs: Vec<f64> = (0..6).map(|i| ((i + k) as f64).sin()).collect();
+            let (mut kept, mut fresh) = (rhs.clone(), rhs);
+            factors.solve(&mut kept);
+            assert!(ldlt_solve_dynamic(&dynamic, &mut fresh));
+            assert_eq!(kept, fresh);
+        }
+        let chol = nalgebra::Cholesky::new(dynamic).unwrap();
+        let smallest = (0..6)
+            .map(|i| chol.l_dirty()[(i, i)].powi(2))
+            .fold(f64::INFINITY, f64::min);
+        assert!((factors.smallest_pivot() - smallest).abs() <= 1e-12 * smallest);
+        assert_eq!(Ldlt::with_size(0).smallest_pivot(), f64::INFINITY);
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! The full equations of models with holonomic constraints or massless coordinates.
 //!
 //! **Constraints.** `M q̈ = f + Φ_qᵀ λ`, `Φ_q q̈ = γ` is solved as it stands (no stabilisation
-//! terms), through the Cholesky factor of M and the Schur complement `S = Φ_q M⁻¹ Φ_qᵀ`:
+//! terms), through the LDLᵀ factors of M and of the Schur complement `S = Φ_q M⁻¹ Φ_qᵀ`
+//! (the crate's own, [`crate::spd`], kept in storage allocated once per integration):
 //! `S λ = γ − Φ_q M⁻¹ f`, `q̈ = M⁻¹ (f + Φ_qᵀ λ)`. A Schur complement that is singular means
 //! dependent constraints (or a singular configuration of the mechanism): a typed error with the
 //! numerical rank of Φ_q.
@@ -17,10 +18,11 @@
 //! method with the Jacobian `−∂f_z/∂q̇_z = C_zz`. The massive coordinates then follow
 //! `M_rr q̈_r = f_r`. The accelerations of z come from differentiating `f_z = 0` in time.
 
-use nalgebra::{Cholesky, DMatrix, DVector};
+use nalgebra::{DMatrix, DVector};
 
 use super::dynamic::{DynModel, DynState};
 use crate::model::{ConstraintForceJacobians, ConstraintValues, LinearSystem, ModelError};
+use crate::spd::Ldlt;
 
 /// Accelerations and multipliers at a state.
 #[derive(Clone, PartialEq, Debug)]
@@ -51,10 +53,16 @@ pub(crate) struct Dynamics {
     m: DMatrix<f64>,
     f: DVector<f64>,
     values: ConstraintValues,
+    /// The factors of M (N × N).
+    mass: Ldlt,
     /// M⁻¹Φ_qᵀ (N × K).
     y: DMatrix<f64>,
     /// Φ_q M⁻¹ Φ_qᵀ (K × K).
     schur: DMatrix<f64>,
+    /// Its factors.
+    schur_factors: Ldlt,
+    /// A right-hand side of the Schur complement's system (K).
+    rhs: DVector<f64>,
 }
 
 impl Dynamics {
@@ -64,8 +72,11 @@ impl Dynamics {
             m: DMatrix::zeros(n, n),
             f: DVector::zeros(n),
             values: ConstraintValues::zeros(k, n, nu),
+            mass: Ldlt::with_size(n),
             y: DMatrix::zeros(n, k),
             schur: DMatrix::zeros(k, k),
+            schur_factors: Ldlt::with_size(k),
+            rhs: DVector::zeros(k),
         }
     }
 
@@ -95,58 +106,83 @@ impl Dynamics {
         if !model.massless().is_empty() {
             return massless_accelerations(model, s, &self.m, &self.f, qdd);
         }
-        let chol = factor(&self.m, s.t)?;
-        let a0 = chol.solve(&self.f);
+        // a₀ = M⁻¹ f, in qdd.
+        qdd.copy_from_slice(self.f.as_slice());
+        factor(&mut self.mass, &self.m, qdd, s.t)?;
         if k == 0 {
-            qdd.copy_from_slice(a0.as_slice());
             return Ok(());
         }
         model.constraints(s, &mut self.values)?;
-        let l = self.schur_solve(&chol, s)?;
-        let r = &self.values.gamma - &self.values.jac_q * &a0;
-        let lam = l.solve(&r);
-        let q2 = a0 + &self.y * &lam;
-        if let Some(index) = q2.iter().chain(lam.iter()).position(|v| !v.is_finite()) {
+        // λ = S⁻¹ (γ − Φ_q a₀), then q̈ = a₀ + Y λ.
+        let a0 = nalgebra::DVectorView::from_slice(qdd, n);
+        self.rhs.copy_from(&self.values.gamma);
+        self.rhs.gemv(-1.0, &self.values.jac_q, &a0, 1.0);
+        self.schur_solve(s)?;
+        lambda.copy_from_slice(self.rhs.as_slice());
+        let mut q2 = nalgebra::DVectorViewMut::from_slice(qdd, n);
+        q2.gemv(
+            1.0,
+            &self.y,
+            &nalgebra::DVectorView::from_slice(lambda, k),
+            1.0,
+        );
+        if let Some(index) = qdd.iter().chain(lambda.iter()).position(|v| !v.is_finite()) {
             return Err(ModelError::NonFiniteForcing { t: s.t, index });
         }
-        qdd.copy_from_slice(q2.as_slice());
-        lambda.copy_from_slice(lam.as_slice());
         Ok(())
     }
 
-    /// Forms `Y = M⁻¹Φ_qᵀ` and `S = Φ_q Y` from the current constraint values and factors S,
-    /// with [`ModelError::DependentConstraints`] when it is singular.
-    fn schur_solve(
-        &mut self,
-        chol: &Cholesky<f64, nalgebra::Dyn>,
-        s: &DynState,
-    ) -> Result<Cholesky<f64, nalgebra::Dyn>, ModelError> {
+    /// Forms `Y = M⁻¹Φ_qᵀ` (M factored) and `S = Φ_q Y` from the current constraint values,
+    /// factors S and solves `rhs ← S⁻¹ rhs`; [`ModelError::DependentConstraints`] when S is
+    /// singular.
+    fn schur_solve(&mut self, s: &DynState) -> Result<(), ModelError> {
         let jac = &self.values.jac_q;
-        self.y.copy_from(&jac.transpose());
-        chol.solve_mut(&mut self.y);
+        self.y.tr_copy_from(jac);
+        for mut column in self.y.column_iter_mut() {
+            self.mass.solve(column.as_mut_slice());
+        }
         self.schur.gemm(1.0, jac, &self.y, 0.0);
-        schur_factor(&self.schur, jac, s)
+        schur_factor(
+            &mut self.schur_factors,
+            &self.schur,
+            jac,
+            s,
+            self.rhs.as_mut_slice(),
+        )
+    }
+
+    /// `Y S⁻¹ v` at the current constraint values (M factored): the step of the coordinates
+    /// that removes a residual v of the constraints, nearest in the kinetic-energy metric.
+    fn correction(&mut self, s: &DynState, v: &DVector<f64>) -> Result<DVector<f64>, ModelError> {
+        self.rhs.copy_from(v);
+        self.schur_solve(s)?;
+        Ok(&self.y * &self.rhs)
     }
 }
 
-/// Cholesky of M with the model error when it is not positive definite.
-fn factor(m: &DMatrix<f64>, t: f64) -> Result<Cholesky<f64, nalgebra::Dyn>, ModelError> {
-    if m.iter().any(|v| !v.is_finite()) {
+/// Factors M into `ldlt` and solves `x ← M⁻¹ x`, with the model error when M is not positive
+/// definite (or not finite: every entry is checked, since the factorisation reads the lower
+/// triangle only).
+fn factor(ldlt: &mut Ldlt, m: &DMatrix<f64>, x: &mut [f64], t: f64) -> Result<(), ModelError> {
+    if m.iter().any(|v| !v.is_finite()) || !ldlt.factor_solve(m, x) {
         return Err(ModelError::MassNotPositiveDefinite { t });
     }
-    Cholesky::new(m.clone()).ok_or(ModelError::MassNotPositiveDefinite { t })
+    Ok(())
 }
 
 /// Relative size of a pivot of the Schur complement below which the constraints count as
 /// dependent: their Jacobian's condition number is then beyond 10⁶ (the pivots are squares).
 const DEPENDENT_PIVOT: f64 = 1e-12;
 
-/// Factors `S = Φ_q M⁻¹ Φ_qᵀ`, or reports the rank of Φ_q when S is (nearly) singular.
+/// Factors `S = Φ_q M⁻¹ Φ_qᵀ` into `factors` and solves `x ← S⁻¹ x` on the way, or reports
+/// the rank of Φ_q when S is (nearly) singular.
 fn schur_factor(
+    factors: &mut Ldlt,
     schur: &DMatrix<f64>,
     jac: &DMatrix<f64>,
     s: &DynState,
-) -> Result<Cholesky<f64, nalgebra::Dyn>, ModelError> {
+    x: &mut [f64],
+) -> Result<(), ModelError> {
     let scale = (0..schur.nrows())
         .map(|i| schur[(i, i)])
         .fold(0.0f64, f64::max);
@@ -159,14 +195,10 @@ fn schur_factor(
     if !(scale > 0.0 && scale.is_finite()) {
         return Err(dependent());
     }
-    let l = Cholesky::new(schur.clone()).ok_or_else(dependent)?;
-    let smallest = (0..schur.nrows())
-        .map(|i| l.l_dirty()[(i, i)].powi(2))
-        .fold(f64::INFINITY, f64::min);
-    if smallest < DEPENDENT_PIVOT * scale {
+    if !factors.factor_solve(schur, x) || factors.smallest_pivot() < DEPENDENT_PIVOT * scale {
         return Err(dependent());
     }
-    Ok(l)
+    Ok(())
 }
 
 /// Numerical rank of a matrix: its singular values above 10⁻⁹ of the largest.
@@ -275,17 +307,12 @@ fn max_abs(v: &[f64]) -> f64 {
 
 /// Storage for projecting states onto the constraints repeatedly.
 pub(crate) struct Projector {
-    m: DMatrix<f64>,
-    f: DVector<f64>,
     dynamics: Dynamics,
 }
 
 impl Projector {
     pub(crate) fn new<M: DynModel + ?Sized>(model: &M) -> Self {
-        let n = model.dof();
         Projector {
-            m: DMatrix::zeros(n, n),
-            f: DVector::zeros(n),
             dynamics: Dynamics::new(model),
         }
     }
@@ -298,11 +325,13 @@ impl Projector {
         s: &mut DynState,
     ) -> Result<Projection, ProjectionError> {
         let start = s.clone();
-        model.mass_and_forcing(s, &mut self.m, &mut self.f)?;
-        let chol = factor(&self.m, s.t)?;
+        let d = &mut self.dynamics;
+        model.mass_and_forcing(s, &mut d.m, &mut d.f)?;
+        // The factorisation solves one right-hand side on the way: M⁻¹ f, not needed here.
+        let mut unused = d.f.clone();
+        factor(&mut d.mass, &d.m, unused.as_mut_slice(), s.t)?;
         let scale = 1.0 + max_abs(&s.q);
         let tol = projection_tolerance(scale);
-        let d = &mut self.dynamics;
         model.constraints(s, &mut d.values)?;
         let mut residual = d.values.phi.amax();
         let residual_before = residual;
@@ -314,8 +343,8 @@ impl Projector {
                     residual,
                 });
             }
-            let l = d.schur_solve(&chol, s)?;
-            let step = &d.y * l.solve(&d.values.phi);
+            let phi = d.values.phi.clone();
+            let step = d.correction(s, &phi)?;
             for (q, dq) in s.q.iter_mut().zip(step.iter()) {
                 *q -= dq;
             }
@@ -336,10 +365,9 @@ impl Projector {
             residual = next;
         }
         // Velocities: remove the part that violates Φ_q q̇ = ν.
-        let l = d.schur_solve(&chol, s)?;
         let qd = DVector::from_column_slice(&s.qd);
         let violation = &d.values.jac_q * &qd - &d.values.rate;
-        let step = &d.y * l.solve(&violation);
+        let step = d.correction(s, &violation)?;
         for (v, dv) in s.qd.iter_mut().zip(step.iter()) {
             *v -= dv;
         }
@@ -418,8 +446,15 @@ pub fn balancing_multipliers<M: DynModel + ?Sized>(
     let residual = m * DVector::from_column_slice(qdd) - f;
     let jac = &values.jac_q;
     let normal = jac * jac.transpose();
-    let l = schur_factor(&normal, jac, s)?;
-    Ok(l.solve(&(jac * residual)))
+    let mut lambda = jac * residual;
+    schur_factor(
+        &mut Ldlt::with_size(jac.nrows()),
+        &normal,
+        jac,
+        s,
+        lambda.as_mut_slice(),
+    )?;
+    Ok(lambda)
 }
 
 /// The massive and massless index sets of a model.
@@ -524,9 +559,13 @@ fn massless_accelerations<M: DynModel + ?Sized>(
 ) -> Result<(), ModelError> {
     let n = model.dof();
     let (r, z) = split(n, model.massless());
-    let chol = factor(&block(m, &r, &r), s.t)?;
-    let fr = DVector::from_iterator(r.len(), r.iter().map(|&i| f[i]));
-    let ar = chol.solve(&fr);
+    let mut ar: Vec<f64> = r.iter().map(|&i| f[i]).collect();
+    factor(
+        &mut Ldlt::with_size(r.len()),
+        &block(m, &r, &r),
+        &mut ar,
+        s.t,
+    )?;
     qdd.fill(0.0);
     for (&i, a) in r.iter().zip(ar.iter()) {
         qdd[i] = *a;

@@ -33,8 +33,8 @@ pub(crate) enum Shape {
 enum MassFactor {
     /// The reciprocals of a diagonal M's entries.
     Diagonal(Vec<f64>),
-    /// `M = L Lᵀ`.
-    Cholesky(nalgebra::Cholesky<f64, nalgebra::Dyn>),
+    /// `M = L D Lᵀ`.
+    Ldlt(crate::spd::Ldlt),
 }
 
 impl MassFactor {
@@ -55,9 +55,13 @@ impl MassFactor {
             }
             Ok(MassFactor::Diagonal(d.iter().map(|v| 1.0 / v).collect()))
         } else {
-            nalgebra::Cholesky::new(m)
-                .map(MassFactor::Cholesky)
-                .ok_or(bad)
+            let mut factors = crate::spd::Ldlt::with_size(n);
+            // The factorisation solves one right-hand side on the way (M⁻¹ f, not needed).
+            if factors.factor_solve(&m, f.as_mut_slice()) {
+                Ok(MassFactor::Ldlt(factors))
+            } else {
+                Err(bad)
+            }
         }
     }
 
@@ -65,10 +69,7 @@ impl MassFactor {
     fn solve(&self, x: &mut [f64]) {
         match self {
             MassFactor::Diagonal(inv) => x.iter_mut().zip(inv).for_each(|(v, d)| *v *= d),
-            MassFactor::Cholesky(chol) => {
-                let mut v = nalgebra::DVectorViewMut::from_slice(x, x.len());
-                chol.solve_mut(&mut v);
-            }
+            MassFactor::Ldlt(factors) => factors.solve(x),
         }
     }
 }
