@@ -777,3 +777,54 @@ fn cartesian_chain_matches_the_angle_chain() {
         assert!((got - want).abs() < 1e-12 * scale, "{got} vs {want}");
     }
 }
+
+/// The Cartesian pendulum's rod written twice: the constraints are dependent.
+#[biovib_macros::lagrangian]
+#[allow(dead_code)]
+mod doubled_rod {
+    pub struct Params {
+        pub m: f64,
+        pub l: f64,
+        pub g: f64,
+    }
+    pub struct Coords {
+        pub x: f64,
+        pub y: f64,
+    }
+    pub fn kinetic(p: &Params, v: &Coords) -> f64 {
+        0.5 * p.m * (v.x * v.x + v.y * v.y)
+    }
+    pub fn potential(p: &Params, q: &Coords) -> f64 {
+        -p.m * p.g * q.y
+    }
+    pub fn constraints(p: &Params, q: &Coords) -> [f64; 2] {
+        let rod = q.x * q.x + q.y * q.y - p.l * p.l;
+        [rod, 2.0 * rod]
+    }
+}
+
+/// Dependent constraints leave the multipliers undetermined: the accelerations and a
+/// simulation from a state on the constraints report it, with the Jacobian's rank.
+#[test]
+fn dependent_constraints_are_reported_with_their_rank() {
+    let model = Erased::new(doubled_rod::Model::new(doubled_rod::Params {
+        m: 0.7,
+        l: 0.9,
+        g: 9.81,
+    }));
+    let mut s = DynState::zeros(2, 0);
+    s.q.copy_from_slice(&[0.54, 0.72]);
+    match accelerations(&model, &s) {
+        Err(biovib_core::ModelError::DependentConstraints {
+            rank: 1, count: 2, ..
+        }) => {}
+        other => panic!("{other:?}"),
+    }
+    let err = simulate_dyn(&model, &[], &s.q, &s.qd, &options(1.0, 0.1, Method::Tsit45))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("dependent") && err.contains("rank 1, not 2"),
+        "{err}"
+    );
+}

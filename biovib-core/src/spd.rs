@@ -3,8 +3,9 @@
 //! size) or read from a model file ([`ldlt_solve_dynamic`]). Both run one [`solve_in`], so a
 //! model file's accelerations equal its compiled model's bit for bit (their M and f do).
 //! [`Ldlt`] runs it too and keeps the factors for more right-hand sides: the KKT systems of
-//! constrained models (M and the Schur complement of the constraints, with one right-hand side
-//! per constraint) and the constant M an integrator factors once.
+//! constrained models (M, with the forcing and one right-hand side per constraint, and the
+//! storage for the Schur complement of the constraints) and the constant M an integrator
+//! factors once.
 //!
 //! nalgebra's `Cholesky` of static size is general code: its loops and its square roots
 //! take 390 ns for an 8 × 8 mass matrix on the development machine, twice the time of the
@@ -50,9 +51,10 @@ pub(crate) fn ldlt_solve_dynamic(m: &DMatrix<f64>, f: &mut [f64]) -> bool {
 }
 
 /// The LDLᵀ factors of a positive definite matrix of run-time size, kept to solve more
-/// right-hand sides: the KKT systems of constrained models (M, then the Schur complement, each
-/// with several right-hand sides) and the constant M an integrator factors once. Its storage
-/// is allocated once, by [`Ldlt::with_size`]; factoring and solving allocate nothing.
+/// right-hand sides: M of a constrained model (its forcing and one right-hand side per
+/// constraint), and the constant M an integrator factors once; the Schur complement of the
+/// constraints uses it as storage. Its storage is allocated once, by [`Ldlt::with_size`];
+/// factoring and solving allocate nothing.
 #[derive(Clone, Debug)]
 pub(crate) struct Ldlt {
     n: usize,
@@ -89,7 +91,8 @@ impl Ldlt {
         )
     }
 
-    /// `x ← M⁻¹ x` with the factors of the last successful [`Ldlt::factor_solve`].
+    /// `x ← M⁻¹ x` with the factors of the last [`Ldlt::factor_solve`], which must have
+    /// returned `true`: a failed one leaves the factors of two matrices mixed.
     pub(crate) fn solve(&self, x: &mut [f64]) {
         let (n, l) = (self.n, &self.l[..]);
         let x = &mut x[..n];
@@ -103,8 +106,9 @@ impl Ldlt {
         back_substitute(n, l, &self.inverse_pivot, x);
     }
 
-    /// The smallest pivot dᵢ of the last successful factorisation (the square of Cholesky's
-    /// smallest diagonal entry); +∞ for a 0 × 0 matrix.
+    /// The smallest pivot dᵢ of the last factorisation, which must have succeeded (see
+    /// [`Ldlt::solve`]): the square of Cholesky's smallest diagonal entry; +∞ for a 0 × 0
+    /// matrix.
     pub(crate) fn smallest_pivot(&self) -> f64 {
         1.0 / self.inverse_pivot.iter().copied().fold(0.0, f64::max)
     }

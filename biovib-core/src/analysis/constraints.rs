@@ -48,7 +48,8 @@ pub fn accelerations<M: DynModel + ?Sized>(
     Ok(out)
 }
 
-/// Storage for evaluating a model's full equations repeatedly without allocating.
+/// Storage for evaluating a constrained model's full equations repeatedly without allocating
+/// (a model with massless coordinates still allocates per call, in its own path).
 pub(crate) struct Dynamics {
     m: DMatrix<f64>,
     f: DVector<f64>,
@@ -57,12 +58,14 @@ pub(crate) struct Dynamics {
     mass: Ldlt,
     /// M⁻¹Φ_qᵀ (N × K).
     y: DMatrix<f64>,
-    /// Φ_q M⁻¹ Φ_qᵀ (K × K).
+    /// Φ_q M⁻¹ Φ_qᵀ (K × K), its lower triangle (the part the factorisation reads).
     schur: DMatrix<f64>,
     /// Its factors.
     schur_factors: Ldlt,
     /// A right-hand side of the Schur complement's system (K).
     rhs: DVector<f64>,
+    /// A step of the coordinates, or scratch (N).
+    step: DVector<f64>,
 }
 
 impl Dynamics {
@@ -77,10 +80,11 @@ impl Dynamics {
             schur: DMatrix::zeros(k, k),
             schur_factors: Ldlt::with_size(k),
             rhs: DVector::zeros(k),
+            step: DVector::zeros(n),
         }
     }
 
-    /// q̈ into `qdd` and λ into `lambda` at `s`.
+    /// q̈ into `qdd` and λ into `lambda` at `s` (on an error, their contents are unspecified).
     pub(crate) fn solve<M: DynModel + ?Sized>(
         &mut self,
         model: &M,
@@ -141,7 +145,14 @@ impl Dynamics {
         for mut column in self.y.column_iter_mut() {
             self.mass.solve(column.as_mut_slice());
         }
-        self.schur.gemm(1.0, jac, &self.y, 0.0);
+        // The lower triangle of S = Φ_q Y, by hand: nalgebra's dynamic gemm allocates a
+        // packing buffer at these sizes, and would compute the upper triangle too.
+        let (k, n) = jac.shape();
+        for j in 0..k {
+            for i in j..k {
+                self.schur[(i, j)] = (0..n).map(|c| jac[(i, c)] * self.y[(c, j)]).sum();
+            }
+        }
         schur_factor(
             &mut self.schur_factors,
             &self.schur,
@@ -151,12 +162,13 @@ impl Dynamics {
         )
     }
 
-    /// `Y S⁻¹ v` at the current constraint values (M factored): the step of the coordinates
-    /// that removes a residual v of the constraints, nearest in the kinetic-energy metric.
-    fn correction(&mut self, s: &DynState, v: &DVector<f64>) -> Result<DVector<f64>, ModelError> {
-        self.rhs.copy_from(v);
+    /// `step = Y S⁻¹ r` for a residual r of the constraints in `rhs`, at the current
+    /// constraint values (M factored): the step of the coordinates that removes r, nearest in
+    /// the kinetic-energy metric.
+    fn correct(&mut self, s: &DynState) -> Result<(), ModelError> {
         self.schur_solve(s)?;
-        Ok(&self.y * &self.rhs)
+        self.step.gemv(1.0, &self.y, &self.rhs, 0.0);
+        Ok(())
     }
 }
 
@@ -308,12 +320,17 @@ fn max_abs(v: &[f64]) -> f64 {
 /// Storage for projecting states onto the constraints repeatedly.
 pub(crate) struct Projector {
     dynamics: Dynamics,
+    /// The coordinates and velocities before a projection.
+    start_q: Vec<f64>,
+    start_qd: Vec<f64>,
 }
 
 impl Projector {
     pub(crate) fn new<M: DynModel + ?Sized>(model: &M) -> Self {
         Projector {
             dynamics: Dynamics::new(model),
+            start_q: vec![0.0; model.dof()],
+            start_qd: vec![0.0; model.dof()],
         }
     }
 
@@ -324,12 +341,13 @@ impl Projector {
         model: &M,
         s: &mut DynState,
     ) -> Result<Projection, ProjectionError> {
-        let start = s.clone();
+        self.start_q.copy_from_slice(&s.q);
+        self.start_qd.copy_from_slice(&s.qd);
         let d = &mut self.dynamics;
         model.mass_and_forcing(s, &mut d.m, &mut d.f)?;
         // The factorisation solves one right-hand side on the way: M⁻¹ f, not needed here.
-        let mut unused = d.f.clone();
-        factor(&mut d.mass, &d.m, unused.as_mut_slice(), s.t)?;
+        d.step.copy_from(&d.f);
+        factor(&mut d.mass, &d.m, d.step.as_mut_slice(), s.t)?;
         let scale = 1.0 + max_abs(&s.q);
         let tol = projection_tolerance(scale);
         model.constraints(s, &mut d.values)?;
@@ -343,9 +361,9 @@ impl Projector {
                     residual,
                 });
             }
-            let phi = d.values.phi.clone();
-            let step = d.correction(s, &phi)?;
-            for (q, dq) in s.q.iter_mut().zip(step.iter()) {
+            d.rhs.copy_from(&d.values.phi);
+            d.correct(s)?;
+            for (q, dq) in s.q.iter_mut().zip(d.step.iter()) {
                 *q -= dq;
             }
             iterations += 1;
@@ -364,18 +382,19 @@ impl Projector {
             }
             residual = next;
         }
-        // Velocities: remove the part that violates Φ_q q̇ = ν.
-        let qd = DVector::from_column_slice(&s.qd);
-        let violation = &d.values.jac_q * &qd - &d.values.rate;
-        let step = d.correction(s, &violation)?;
-        for (v, dv) in s.qd.iter_mut().zip(step.iter()) {
+        // Velocities: remove the part that violates Φ_q q̇ = ν, r = Φ_q q̇ − ν.
+        d.rhs.copy_from(&d.values.rate);
+        let qd = nalgebra::DVectorView::from_slice(&s.qd, s.qd.len());
+        d.rhs.gemv(1.0, &d.values.jac_q, &qd, -1.0);
+        d.correct(s)?;
+        for (v, dv) in s.qd.iter_mut().zip(d.step.iter()) {
             *v -= dv;
         }
         Ok(Projection {
             residual_before,
             residual_after: residual,
-            moved_q: max_change(&start.q, &s.q),
-            moved_qd: max_change(&start.qd, &s.qd),
+            moved_q: max_change(&self.start_q, &s.q),
+            moved_qd: max_change(&self.start_qd, &s.qd),
         })
     }
 }
