@@ -483,6 +483,13 @@ fn projection_moves_and_fails_clearly() {
     // At the origin Φ_q = 0: the constraint gives no direction to move in.
     let e = project(&model, &DynState::zeros(2, 0)).unwrap_err();
     assert!(e.to_string().contains("rank 0, not 1"), "{e}");
+    // A state of the wrong size is an error, not a panic.
+    let short = DynState {
+        q: vec![0.3],
+        ..s.clone()
+    };
+    let e = project(&model, &short).unwrap_err();
+    assert!(e.to_string().contains("expected 2"), "{e}");
 }
 
 // ----- the automatic-differentiation oracle ------------------------------------------------

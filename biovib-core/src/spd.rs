@@ -4,8 +4,7 @@
 //! model file's accelerations equal its compiled model's bit for bit (their M and f do).
 //! [`Ldlt`] runs it too and keeps the factors for more right-hand sides: the KKT systems of
 //! constrained models (M, with the forcing and one right-hand side per constraint, and the
-//! storage for the Schur complement of the constraints) and the constant M an integrator
-//! factors once.
+//! Schur complement of the constraints) and the constant M an integrator factors once.
 //!
 //! nalgebra's `Cholesky` of static size is general code: its loops and its square roots
 //! take 390 ns for an 8 × 8 mass matrix on the development machine, twice the time of the
@@ -52,9 +51,10 @@ pub(crate) fn ldlt_solve_dynamic(m: &DMatrix<f64>, f: &mut [f64]) -> bool {
 
 /// The LDLᵀ factors of a positive definite matrix of run-time size, kept to solve more
 /// right-hand sides: M of a constrained model (its forcing and one right-hand side per
-/// constraint), and the constant M an integrator factors once; the Schur complement of the
-/// constraints uses it as storage. Its storage is allocated once, by [`Ldlt::with_size`];
-/// factoring and solving allocate nothing.
+/// constraint), and the constant M an integrator factors once. The Schur complement of the
+/// constraints is factored by it too, solving its one right-hand side on the way, and its
+/// smallest pivot tells dependent constraints. Its storage is allocated once, by
+/// [`Ldlt::with_size`]; factoring and solving allocate nothing.
 #[derive(Clone, Debug)]
 pub(crate) struct Ldlt {
     n: usize,

@@ -341,10 +341,11 @@ impl Projector {
         model: &M,
         s: &mut DynState,
     ) -> Result<Projection, ProjectionError> {
+        let d = &mut self.dynamics;
+        // Checks the state's lengths too (a typed error), before they are copied.
+        model.mass_and_forcing(s, &mut d.m, &mut d.f)?;
         self.start_q.copy_from_slice(&s.q);
         self.start_qd.copy_from_slice(&s.qd);
-        let d = &mut self.dynamics;
-        model.mass_and_forcing(s, &mut d.m, &mut d.f)?;
         // The factorisation solves one right-hand side on the way: M⁻¹ f, not needed here.
         d.step.copy_from(&d.f);
         factor(&mut d.mass, &d.m, d.step.as_mut_slice(), s.t)?;
