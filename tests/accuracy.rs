@@ -5,15 +5,13 @@
 //! tightly toleranced integration of the nonlinear ones.
 
 use biovib_core::analysis::{
-    Method, Options, Samples, Signal, Sine, equilibrium, modal_analysis, simulate_dyn,
-    simulate_into,
+    AUTO_TIGHTENING, Method, Options, Samples, Signal, Sine, equilibrium, modal_analysis,
+    simulate_dyn, simulate_into,
 };
 use biovib_core::{DynModel, DynState};
 use nalgebra::{DMatrix, DVector};
 
 const RTOL: f64 = 1e-8;
-/// The tolerance of the nonlinear models' reference runs.
-const REFERENCE_RTOL: f64 = 1e-11;
 
 /// Every damping parameter (unit N·s/m or N·m·s/rad) set to zero.
 fn undamped(model: &mut dyn DynModel) {
@@ -225,13 +223,20 @@ fn auto_meets_the_tolerance(damped: bool) {
                 assert_eq!(method, Method::Exact, "{what}");
                 exponential_reference(model, amp, omega, &y0, 0.01, auto.len())
             } else {
-                // A reference 1000 times tighter than the run it checks. Against a run at
-                // 1e-13 (100^(1/5) = 2.5 times the steps) it is off by ≤ 1e-9 of the
-                // amplitude on the unconstrained models and by ≤ 9e-8 on the knees, whose
-                // tension-only ligaments and constraints keep every run from converging at
-                // its order (their runs at 1e-12 are off by up to 5e-8 too): 11 times below
-                // the bound of 100 × rtol.
-                run(&options(Method::Tsit45, REFERENCE_RTOL)).0
+                // A reference 100 times tighter than the tolerance `auto` steps at (ten times
+                // tighter than asked, a thousand times for a piecewise forcing): 1e-11, and
+                // 1e-13 for the knees' ligaments. Against a run 100 times tighter still, the
+                // smooth models' reference is off by ≤ 1e-9 of the amplitude (measured). The
+                // knees' runs do not converge at the method's order (their ligaments' forces
+                // switch on and off): at 1e-12 and 1e-13 they differ by up to 5e-8 (measured),
+                // the order of the reference's own error, 20 times below the bound.
+                let stepped = RTOL
+                    / if model.structure().piecewise {
+                        AUTO_TIGHTENING.powi(3)
+                    } else {
+                        AUTO_TIGHTENING
+                    };
+                run(&options(Method::Tsit45, stepped / 100.0)).0
             };
             let err = relative_error(&auto, &reference);
             eprintln!("{what}: {method:?} {err:.1e}");

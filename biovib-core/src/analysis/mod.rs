@@ -66,9 +66,9 @@ pub use population::{
 pub use signals::{Samples, Signal, SignalError, Sine};
 #[cfg(feature = "ode")]
 pub use simulate::{
-    ATOL_RANGE, Column, Columns, ConstraintReport, DEFAULT_MAX_STEPS, MAX_SAMPLES, Method, Options,
-    OutputTimes, Quantity, RTOL_RANGE, RowIter, Rows, Sample, SimulationError, Spectrum,
-    Statistics, Summary, Trajectory, choose_method, force_unit, simulate, simulate_dyn,
+    ATOL_RANGE, AUTO_TIGHTENING, Column, Columns, ConstraintReport, DEFAULT_MAX_STEPS, MAX_SAMPLES,
+    Method, Options, OutputTimes, Quantity, RTOL_RANGE, RowIter, Rows, Sample, SimulationError,
+    Spectrum, Statistics, Summary, Trajectory, choose_method, force_unit, simulate, simulate_dyn,
     simulate_into,
 };
 pub use state_space::{StateSpace, StateSpaceError, massless_rows, state_space};

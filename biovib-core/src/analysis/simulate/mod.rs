@@ -743,7 +743,8 @@ fn run_method(
             // times for a piecewise forcing, whose jumping derivatives cost the methods their
             // order at every switch (measured on the knees' ligaments, rtol 1e-8: 540 × rtol
             // of global error at ten times tighter, up to 170 × at a hundred — the seed's
-            // literal law, whose stiffness jumps —, at most 6 × at a thousand).
+            // literal law, whose stiffness jumps —, at most 6 × at a thousand, 7.2 × since the
+            // KKT system is solved by LDLᵀ, whose rounding alone moves the errors this much).
             let factor = if model.structure().piecewise {
                 AUTO_TIGHTENING.powi(3)
             } else {
