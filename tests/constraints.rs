@@ -785,14 +785,14 @@ fn cartesian_chain_matches_the_angle_chain() {
     }
 }
 
-/// The Cartesian pendulum's rod written twice: the constraints are dependent.
+/// A point mass held on the line x + y = l, by that constraint written twice: the
+/// constraints are dependent.
 #[biovib_macros::lagrangian]
 #[allow(dead_code)]
-mod doubled_rod {
+mod doubled_line {
     pub struct Params {
         pub m: f64,
         pub l: f64,
-        pub g: f64,
     }
     pub struct Coords {
         pub x: f64,
@@ -801,12 +801,8 @@ mod doubled_rod {
     pub fn kinetic(p: &Params, v: &Coords) -> f64 {
         0.5 * p.m * (v.x * v.x + v.y * v.y)
     }
-    pub fn potential(p: &Params, q: &Coords) -> f64 {
-        -p.m * p.g * q.y
-    }
     pub fn constraints(p: &Params, q: &Coords) -> [f64; 2] {
-        let rod = q.x * q.x + q.y * q.y - p.l * p.l;
-        [rod, 2.0 * rod]
+        [q.x + q.y - p.l, 2.0 * (q.x + q.y - p.l)]
     }
 }
 
@@ -814,13 +810,12 @@ mod doubled_rod {
 /// simulation from a state on the constraints report it, with the Jacobian's rank.
 #[test]
 fn dependent_constraints_are_reported_with_their_rank() {
-    let model = Erased::new(doubled_rod::Model::new(doubled_rod::Params {
+    let model = Erased::new(doubled_line::Model::new(doubled_line::Params {
         m: 0.7,
         l: 0.9,
-        g: 9.81,
     }));
     let mut s = DynState::zeros(2, 0);
-    s.q.copy_from_slice(&[0.54, 0.72]);
+    s.q.copy_from_slice(&[0.25, 0.65]);
     match accelerations(&model, &s) {
         Err(biovib_core::ModelError::DependentConstraints {
             rank: 1, count: 2, ..

@@ -717,8 +717,8 @@ pub trait Lagrangian<const N: usize, const NU: usize>:
     }
 
     /// Accelerations q̈: `M⁻¹ f` (a division by the diagonal when the derived M is diagonal,
-    /// by LDLᵀ otherwise, see [`solve_spd`]), or for a model with constraints or massless coordinates the
-    /// solution of the full equations (see
+    /// by LDLᵀ otherwise, see [`solve_spd`]), or for a model with constraints or massless
+    /// coordinates the solution of the full equations (see
     /// [`analysis::accelerations`](crate::analysis::accelerations)).
     fn accelerations(&self, s: &State<N, NU>) -> Result<SVector<f64, N>, ModelError> {
         if Self::CONSTRAINT_COUNT == 0 && Self::MASSLESS.is_empty() {

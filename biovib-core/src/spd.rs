@@ -19,6 +19,8 @@
 
 use nalgebra::{DMatrix, SMatrix, SVector};
 
+use crate::model::ModelError;
+
 /// `M⁻¹ f` for M of static size (see [`solve_in`]); `None` when M is not positive definite or
 /// its lower triangle is not finite.
 #[inline]
@@ -89,6 +91,21 @@ impl Ldlt {
             &mut self.row,
             &mut self.inverse_pivot,
         )
+    }
+
+    /// [`Ldlt::factor_solve`] for a model's mass matrix at time `t` (s), with
+    /// [`ModelError::MassNotPositiveDefinite`] when M is not positive definite or not finite:
+    /// every entry is checked here, since the factorisation reads the lower triangle only.
+    pub(crate) fn factor_mass(
+        &mut self,
+        m: &DMatrix<f64>,
+        x: &mut [f64],
+        t: f64,
+    ) -> Result<(), ModelError> {
+        if m.iter().any(|v| !v.is_finite()) || !self.factor_solve(m, x) {
+            return Err(ModelError::MassNotPositiveDefinite { t });
+        }
+        Ok(())
     }
 
     /// `x ← M⁻¹ x` with the factors of the last [`Ldlt::factor_solve`], which must have

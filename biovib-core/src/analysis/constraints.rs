@@ -112,7 +112,7 @@ impl Dynamics {
         }
         // a₀ = M⁻¹ f, in qdd.
         qdd.copy_from_slice(self.f.as_slice());
-        factor(&mut self.mass, &self.m, qdd, s.t)?;
+        self.mass.factor_mass(&self.m, qdd, s.t)?;
         if k == 0 {
             return Ok(());
         }
@@ -170,16 +170,6 @@ impl Dynamics {
         self.step.gemv(1.0, &self.y, &self.rhs, 0.0);
         Ok(())
     }
-}
-
-/// Factors M into `ldlt` and solves `x ← M⁻¹ x`, with the model error when M is not positive
-/// definite (or not finite: every entry is checked, since the factorisation reads the lower
-/// triangle only).
-fn factor(ldlt: &mut Ldlt, m: &DMatrix<f64>, x: &mut [f64], t: f64) -> Result<(), ModelError> {
-    if m.iter().any(|v| !v.is_finite()) || !ldlt.factor_solve(m, x) {
-        return Err(ModelError::MassNotPositiveDefinite { t });
-    }
-    Ok(())
 }
 
 /// Relative size of a pivot of the Schur complement below which the constraints count as
@@ -348,7 +338,7 @@ impl Projector {
         self.start_qd.copy_from_slice(&s.qd);
         // The factorisation solves one right-hand side on the way: M⁻¹ f, not needed here.
         d.step.copy_from(&d.f);
-        factor(&mut d.mass, &d.m, d.step.as_mut_slice(), s.t)?;
+        d.mass.factor_mass(&d.m, d.step.as_mut_slice(), s.t)?;
         let scale = 1.0 + max_abs(&s.q);
         let tol = projection_tolerance(scale);
         model.constraints(s, &mut d.values)?;
@@ -580,12 +570,7 @@ fn massless_accelerations<M: DynModel + ?Sized>(
     let n = model.dof();
     let (r, z) = split(n, model.massless());
     let mut ar: Vec<f64> = r.iter().map(|&i| f[i]).collect();
-    factor(
-        &mut Ldlt::with_size(r.len()),
-        &block(m, &r, &r),
-        &mut ar,
-        s.t,
-    )?;
+    Ldlt::with_size(r.len()).factor_mass(&block(m, &r, &r), &mut ar, s.t)?;
     qdd.fill(0.0);
     for (&i, a) in r.iter().zip(ar.iter()) {
         qdd[i] = *a;

@@ -44,24 +44,20 @@ impl MassFactor {
         let mut m = DMatrix::zeros(n, n);
         let mut f = nalgebra::DVector::zeros(n);
         model.mass_and_forcing(s, &mut m, &mut f)?;
-        let bad = ModelError::MassNotPositiveDefinite { t: s.t };
-        if m.iter().any(|v| !v.is_finite()) {
-            return Err(bad);
-        }
+        // Both checks solve one right-hand side on the way (M⁻¹ f, not needed here).
         if model.structure().diagonal_mass {
-            let d = m.diagonal();
-            if d.iter().any(|&v| v <= 0.0) {
-                return Err(bad);
+            // The checks of the division by a diagonal M: each entry positive and finite (the
+            // others are zero by the model's structure).
+            if !crate::spd::diagonal_solve_in(|i| m[(i, i)], f.as_mut_slice()) {
+                return Err(ModelError::MassNotPositiveDefinite { t: s.t });
             }
-            Ok(MassFactor::Diagonal(d.iter().map(|v| 1.0 / v).collect()))
+            Ok(MassFactor::Diagonal(
+                m.diagonal().iter().map(|v| 1.0 / v).collect(),
+            ))
         } else {
             let mut factors = crate::spd::Ldlt::with_size(n);
-            // The factorisation solves one right-hand side on the way (M⁻¹ f, not needed).
-            if factors.factor_solve(&m, f.as_mut_slice()) {
-                Ok(MassFactor::Ldlt(factors))
-            } else {
-                Err(bad)
-            }
+            factors.factor_mass(&m, f.as_mut_slice(), s.t)?;
+            Ok(MassFactor::Ldlt(factors))
         }
     }
 
