@@ -16,9 +16,9 @@
 //! coordinate (see [`Stepped`]), which halves the work per step and per output.
 //!
 //! An output projects the modes' state onto the model's state, `x = D Re(V ζ)` (see
-//! [`Projection`]); for a form `x = [q; q̇]` it projects `ζ̇ = λ ζ + F(t)` the same way onto q̈
-//! and takes the sines' values from their phases (see [`Rates`]), so that no output evaluates
-//! the model or a sine.
+//! [`Projection`]); for a form `x = [q; q̇]` it projects `ζ̇ = λ ζ + F(t)` the same way onto q̈,
+//! in the same pass (see [`Motion`]), and takes the sines' values from their phases (see
+//! [`Rates`]), so that no output evaluates the model or a sine, and hands the sample on whole.
 //!
 //! Sines are harmonic, so a sine-driven run is exact to rounding at any step. Sampled inputs
 //! (a natural cubic spline) are cubic between their samples: steps end at the samples and the
@@ -30,11 +30,11 @@ use std::f64::consts::TAU;
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::{Known, OutputTimes, Point, SimulationError, Statistics};
+use super::{OutputTimes, Point, SimulationError, Statistics};
 use crate::analysis::dynamic::{DynModel, DynState};
 use crate::analysis::eigenbasis::{Modal, balance};
 use crate::analysis::signals::Signal;
-use crate::lanes::{LANES, LaneKernel, run_widest};
+use crate::lanes::{Isa, LANES, LaneKernel, run_widest};
 use crate::model::ModelError;
 
 type C64 = Complex<f64>;
@@ -248,13 +248,13 @@ pub(crate) fn integrate(
     let g0 = DVector::from_iterator(scale.len(), ss.g0.iter().zip(&scale).map(|(v, di)| v / di));
     let balanced = StateSpace { a, g, g0 };
     let modal = Modal::new(&balanced.a, MAX_CONDITION).ok_or(NotExact::Defective)?;
-    let rates_from = (sys.shape() == super::first_order::Shape::Plain).then_some(sys.dof());
+    let plain_form = (sys.shape() == super::first_order::Shape::Plain).then_some(sys.dof());
     Ok(run_widest(Exact {
         ss: &balanced,
         modal: &modal,
         modes: &stepped_modes(&modal),
         scale: &scale,
-        rates_from,
+        plain_form,
         inputs,
         y0,
         times,
@@ -274,9 +274,9 @@ struct Exact<'a> {
     modes: &'a [Stepped],
     /// The balancing `D` (powers of two): the model's state is `D` times the balanced one.
     scale: &'a [f64],
-    /// With `Some(n)`, each output carries ẏ's rows from `n` on (q̈ of a form `[q; q̇]`)
-    /// and the inputs at its time.
-    rates_from: Option<usize>,
+    /// `Some(n)` for a form `[q; q̇]` of n coordinates, whose outputs are whole samples: q̈
+    /// and the inputs at their time included (see [`Motion`]).
+    plain_form: Option<usize>,
     inputs: &'a [Signal],
     /// The initial state, in the model's coordinates.
     y0: &'a [f64],
@@ -289,8 +289,8 @@ impl LaneKernel for Exact<'_> {
     type Output = Result<Statistics, SimulationError>;
 
     #[inline(always)]
-    fn run<I: crate::lanes::Isa>(self, _: I) -> Self::Output {
-        run(self)
+    fn run<I: Isa>(self, isa: I) -> Self::Output {
+        run(self, isa)
     }
 }
 
@@ -322,30 +322,62 @@ impl ComplexLanes {
         (self.re[l], self.im[l]) = (v.re, v.im);
     }
 
-    /// `self · z` lane by lane, written out as `Complex`'s product.
+    /// The lanes in `isa`'s vectors.
     #[inline(always)]
-    fn times(self, z: ComplexLanes) -> ComplexLanes {
+    fn load<I: Isa>(&self, isa: I) -> Wide<I> {
+        Wide {
+            re: isa.load(self.re),
+            im: isa.load(self.im),
+        }
+    }
+}
+
+/// [`ComplexLanes`] in an instruction set's vectors, for the arithmetic of a step and of an
+/// output: written with [`Isa`]'s operations, the values stay in registers from one
+/// operation to the next (as arrays the compiler split them into halves and kept several on
+/// the stack). The products are written out as `Complex`'s (re = a.re b.re − a.im b.im,
+/// im = a.re b.im + a.im b.re): the same IEEE operations in either instruction set.
+#[derive(Clone, Copy)]
+struct Wide<I: Isa> {
+    re: I::Vector,
+    im: I::Vector,
+}
+
+impl<I: Isa> Wide<I> {
+    /// The lanes as stored.
+    #[inline(always)]
+    fn store(self, isa: I) -> ComplexLanes {
         ComplexLanes {
-            re: std::array::from_fn(|l| self.re[l] * z.re[l] - self.im[l] * z.im[l]),
-            im: std::array::from_fn(|l| self.re[l] * z.im[l] + self.im[l] * z.re[l]),
+            re: isa.store(self.re),
+            im: isa.store(self.im),
+        }
+    }
+
+    /// `self · z` lane by lane.
+    #[inline(always)]
+    fn times(self, isa: I, z: Self) -> Self {
+        Wide {
+            re: isa.sub(isa.mul(self.re, z.re), isa.mul(self.im, z.im)),
+            im: isa.add(isa.mul(self.re, z.im), isa.mul(self.im, z.re)),
         }
     }
 
     /// `self + w · r` lane by lane, for one `r`.
     #[inline(always)]
-    fn plus_scaled(self, w: ComplexLanes, r: C64) -> ComplexLanes {
-        ComplexLanes {
-            re: std::array::from_fn(|l| self.re[l] + (w.re[l] * r.re - w.im[l] * r.im)),
-            im: std::array::from_fn(|l| self.im[l] + (w.re[l] * r.im + w.im[l] * r.re)),
+    fn plus_scaled(self, isa: I, w: Self, r: C64) -> Self {
+        let (rr, ri) = (isa.splat(r.re), isa.splat(r.im));
+        Wide {
+            re: isa.add(self.re, isa.sub(isa.mul(w.re, rr), isa.mul(w.im, ri))),
+            im: isa.add(self.im, isa.add(isa.mul(w.re, ri), isa.mul(w.im, rr))),
         }
     }
 
     /// `self + w` lane by lane.
     #[inline(always)]
-    fn plus(self, w: ComplexLanes) -> ComplexLanes {
-        ComplexLanes {
-            re: std::array::from_fn(|l| self.re[l] + w.re[l]),
-            im: std::array::from_fn(|l| self.im[l] + w.im[l]),
+    fn plus(self, isa: I, w: Self) -> Self {
+        Wide {
+            re: isa.add(self.re, w.re),
+            im: isa.add(self.im, w.im),
         }
     }
 }
@@ -415,11 +447,125 @@ impl Projection {
     }
 }
 
-/// What each output's rates need, by whole lanes of modes like the modes' state: the rows of
-/// `D V` the rates are taken from, the eigenvalues and the harmonics' forcing.
+/// Chunks of rows that [`Motion`] sums at once, their sums held in registers.
+const BLOCK: usize = 2;
+
+/// Block b of rows of one mode's column: chunks of rows of `D V`'s q rows (`[0]`) and q̇ rows
+/// (`[1]`).
+type Column = [[[f64; LANES]; BLOCK]; 2];
+
+/// q, q̇ and q̈ of a form `x = [q; q̇]` in one pass: `q = Re(V_q ζ)`, `q̇ = Re(V_q̇ ζ)` and
+/// `q̈ = Re(V_q̇ ζ̇)` over the q rows `V_q` and the q̇ rows `V_q̇` of `D V`. Each block of rows
+/// loads each entry of the two once and each mode's `ζ` and `ζ̇` once for its three sums,
+/// where a projection per quantity loads `V_q̇` twice and every mode's values for each chunk
+/// of rows again. Each row sums its modes in their order, as [`Projection`] does.
+///
+/// (`V_q̇ = V_q Λ` for an exact eigenbasis, which would make `V_q̇` unnecessary; but an
+/// eigen-solver's residual in the first block row then enters q̈ multiplied by λ: for the
+/// worst-conditioned model of the catalogue q̈ was off by 1.5e-11 of its largest value
+/// against the model's own accelerations, against 1.8e-13 this way.)
+struct Motion {
+    /// Block b, mode i at `b · modes + i`: the real and imaginary parts.
+    re: Vec<Column>,
+    im: Vec<Column>,
+    /// Number of columns (the stepped modes, padded to whole lanes).
+    modes: usize,
+    /// The coordinates n.
+    rows: usize,
+    /// Blocks of rows.
+    blocks: usize,
+    /// The last output's sample: q and q̇ from here, t and the inputs from the stepper.
+    sample: DynState,
+    /// q̈ at the last output.
+    qdd: Vec<f64>,
+}
+
+impl Motion {
+    fn new(modal: &Modal, modes: &[Stepped], scale: &[f64], n: usize, inputs: usize) -> Self {
+        let blocks = n.div_ceil(BLOCK * LANES);
+        let padded = modes.len().div_ceil(LANES) * LANES;
+        let mut re = vec![[[[0.0; LANES]; BLOCK]; 2]; blocks * padded];
+        let mut im = re.clone();
+        for r in 0..n {
+            let (b, c, l) = (r / (BLOCK * LANES), r / LANES % BLOCK, r % LANES);
+            for (i, m) in modes.iter().enumerate() {
+                for (part, row) in [r, n + r].into_iter().enumerate() {
+                    let v = modal.v[(row, m.column)] * scale[row];
+                    let k = b * padded + i;
+                    (re[k][part][c][l], im[k][part][c][l]) = (v.re, v.im);
+                }
+            }
+        }
+        Motion {
+            re,
+            im,
+            modes: padded,
+            rows: n,
+            blocks,
+            sample: DynState::zeros(n, inputs),
+            qdd: vec![0.0; n],
+        }
+    }
+
+    /// q, q̇ and q̈ at the modes' state `ζ` and rate `ζ̇` (into the sample and `qdd`); false if any is
+    /// not finite. Written in `isa`'s vectors: left to the compiler, the sums of a block went
+    /// to the stack in halves of vectors.
+    #[inline(always)]
+    fn at<I: Isa>(&mut self, isa: I, z: &[ComplexLanes], zd: &[ComplexLanes]) -> bool {
+        let (ns, n) = (self.modes, self.rows);
+        // 0 · y is zero for every finite y and NaN otherwise (see `Projection::at`).
+        let zero = isa.splat(0.0);
+        let mut finite = zero;
+        for b in 0..self.blocks {
+            let (re, im) = (&self.re[b * ns..][..ns], &self.im[b * ns..][..ns]);
+            // q, q̇ and q̈, each by chunks of the block's rows.
+            let mut sum = [[zero; BLOCK]; 3];
+            let columns = re.chunks_exact(LANES).zip(im.chunks_exact(LANES));
+            for ((re, im), (z, zd)) in columns.zip(z.iter().zip(zd)) {
+                for m in 0..LANES {
+                    let (zr, zi) = (isa.splat(z.re[m]), isa.splat(z.im[m]));
+                    let (dr, di) = (isa.splat(zd.re[m]), isa.splat(zd.im[m]));
+                    for c in 0..BLOCK {
+                        let (pr, pi) = (isa.load(re[m][0][c]), isa.load(im[m][0][c]));
+                        let (vr, vi) = (isa.load(re[m][1][c]), isa.load(im[m][1][c]));
+                        let term = |ar, ai, wr, wi| isa.sub(isa.mul(ar, wr), isa.mul(ai, wi));
+                        sum[0][c] = isa.add(sum[0][c], term(pr, pi, zr, zi));
+                        sum[1][c] = isa.add(sum[1][c], term(vr, vi, zr, zi));
+                        sum[2][c] = isa.add(sum[2][c], term(vr, vi, dr, di));
+                    }
+                }
+            }
+            let first = b * BLOCK * LANES;
+            let len = (n - first).min(BLOCK * LANES);
+            let mut rows = [[0.0; LANES]; BLOCK];
+            for (k, sum) in sum.iter().enumerate() {
+                for (c, s) in sum.iter().enumerate() {
+                    finite = isa.add(finite, isa.mul(*s, zero));
+                    rows[c] = isa.store(*s);
+                }
+                let to = match k {
+                    0 => &mut self.sample.q[first..],
+                    1 => &mut self.sample.qd[first..],
+                    _ => &mut self.qdd[first..],
+                };
+                // A whole block by a copy of constant length (inlined, not a library call).
+                let rows = rows.as_flattened();
+                match (
+                    to.first_chunk_mut::<{ BLOCK * LANES }>(),
+                    rows.first_chunk(),
+                ) {
+                    (Some(to), Some(rows)) if len == BLOCK * LANES => *to = *rows,
+                    _ => to[..len].copy_from_slice(&rows[..len]),
+                }
+            }
+        }
+        isa.store(finite).iter().all(|v| *v == 0.0)
+    }
+}
+
+/// What each output's rates need, by whole lanes of modes like the modes' state: the
+/// eigenvalues and the harmonics' forcing.
 struct Rates {
-    /// The rates' rows of `D V`.
-    projection: Projection,
     /// The stepped modes' eigenvalues.
     lambda: Vec<ComplexLanes>,
     /// The constant load's modal forcing.
@@ -439,8 +585,9 @@ impl Rates {
     /// phase's ≤ 64 ulps of `Signal::eval`), so that no sine is evaluated per output.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn at(
+    fn at<I: Isa>(
         &mut self,
+        isa: I,
         t: f64,
         z: &[ComplexLanes],
         h_modal: &DMatrix<C64>,
@@ -477,27 +624,38 @@ impl Rates {
                 lane.set(i % LANES, lane.get(i % LANES) + f);
             }
         }
-        for ((zd, lambda), z) in self.zd.iter_mut().zip(&self.lambda).zip(z) {
-            *zd = lambda.times(*z).plus(*zd);
-        }
+        // Each lane of modes at once, in the order one mode at a time would take: λζ, plus the
+        // load and the polynomial terms, plus the harmonics.
         let chunks = self.zd.len();
-        for (forcing, r) in self.forcing.chunks_exact(chunks).zip(rotation) {
-            for (zd, f) in self.zd.iter_mut().zip(forcing) {
-                *zd = zd.plus_scaled(*f, *r);
+        for (c, (zd, z)) in self.zd.iter_mut().zip(z).enumerate() {
+            let lz = self.lambda[c].load(isa).times(isa, z.load(isa));
+            let mut sum = lz.plus(isa, zd.load(isa));
+            for (k, r) in rotation.iter().enumerate() {
+                sum = sum.plus_scaled(isa, self.forcing[k * chunks + c].load(isa), *r);
             }
+            *zd = sum.store(isa);
         }
     }
 }
 
+/// What an output is made from (one value per run, so its size does not matter).
+#[allow(clippy::large_enum_variant)]
+enum Outputs {
+    /// The state y, by projection.
+    State(Projection),
+    /// The whole sample of a form `[q; q̇]`.
+    Samples(Rates, Motion),
+}
+
 /// Steps the balanced system through the stepped modes, see [`Exact`].
 #[inline(always)]
-fn run(e: Exact<'_>) -> Result<Statistics, SimulationError> {
+fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
     let Exact {
         ss,
         modal,
         modes,
         scale,
-        rates_from,
+        plain_form,
         inputs,
         y0,
         times,
@@ -578,29 +736,32 @@ fn run(e: Exact<'_>) -> Result<Statistics, SimulationError> {
     let folded: Vec<C64> = modes.iter().map(|m| m.fold(|r| z0[r])).collect();
     let mut z = ComplexLanes::of(&folded);
     let chunks = z.len();
-    // y = D Re(Σ v ζ), and the rates' rows the same way.
-    let mut state = Projection::new(modal, modes, scale, 0..n2);
-    let mut rates = rates_from.map(|n| Rates {
-        projection: Projection::new(modal, modes, scale, n..n2),
-        lambda: ComplexLanes::of(&lambda),
-        load: ComplexLanes::of(&h0),
-        forcing: harmonics
-            .iter()
-            .flat_map(|hm| ComplexLanes::of(&hm.forcing))
-            .collect(),
-        zd: vec![ComplexLanes::default(); chunks],
-        inputs: vec![[0.0; 3]; nu],
-    });
+    // A form [q; q̇] gets whole samples (see `Motion`), any other its state y = D Re(Σ v ζ).
+    let mut outputs = match plain_form {
+        None => Outputs::State(Projection::new(modal, modes, scale, 0..n2)),
+        Some(n) => Outputs::Samples(
+            Rates {
+                lambda: ComplexLanes::of(&lambda),
+                load: ComplexLanes::of(&h0),
+                forcing: harmonics
+                    .iter()
+                    .flat_map(|hm| ComplexLanes::of(&hm.forcing))
+                    .collect(),
+                zd: vec![ComplexLanes::default(); chunks],
+                inputs: vec![[0.0; 3]; nu],
+            },
+            Motion::new(modal, modes, scale, n, nu),
+        ),
+    };
     let output = |point: &Point<'_>, sink: &mut dyn FnMut(&Point<'_>) -> std::io::Result<()>| {
         sink(point).map_err(|e| SimulationError::Output {
             message: e.to_string(),
         })
     };
     // The first sample is the initial state itself (not its modal round trip).
-    let first = Point {
+    let first = Point::State {
         t: times.get(0),
         y: y0,
-        known: None,
     };
     output(&first, sink)?;
 
@@ -707,26 +868,32 @@ fn run(e: Exact<'_>) -> Result<Statistics, SimulationError> {
             // (re = a.re b.re − a.im b.im, im = a.re b.im + a.im b.re) and each mode's sum in
             // the same order as one mode at a time: the decay, the polynomial terms, the
             // harmonics.
-            for (z, decay) in z.iter_mut().zip(&decay) {
-                *z = decay.times(*z);
-            }
-            if polynomial_forcing {
-                // ∫₀ʰ e^{λ(h−s)} s^p ds = p! h^{p+1} φ_{p+1}(λh); absent powers skipped.
-                for (i, (d, kernels)) in d.iter().zip(&kernels).enumerate() {
-                    let (lane, l) = (&mut z[i / LANES], i % LANES);
-                    let mut next = lane.get(l);
-                    for (c, kernel) in d.iter().zip(kernels) {
-                        if *c != zero {
-                            next += *c * *kernel;
+            for (c, z) in z.iter_mut().enumerate() {
+                let mut next = decay[c].load(isa).times(isa, z.load(isa));
+                if polynomial_forcing {
+                    // ∫₀ʰ e^{λ(h−s)} s^p ds = p! h^{p+1} φ_{p+1}(λh); absent powers skipped.
+                    let mut lane = next.store(isa);
+                    for (l, (d, kernels)) in d
+                        .iter()
+                        .zip(&kernels)
+                        .skip(c * LANES)
+                        .take(LANES)
+                        .enumerate()
+                    {
+                        let mut sum = lane.get(l);
+                        for (coefficient, kernel) in d.iter().zip(kernels) {
+                            if *coefficient != zero {
+                                sum += *coefficient * *kernel;
+                            }
                         }
+                        lane.set(l, sum);
                     }
-                    lane.set(l, next);
+                    next = lane.load(isa);
                 }
-            }
-            for (weights, r) in weights.chunks_exact(chunks).zip(&rotation) {
-                for (z, w) in z.iter_mut().zip(weights) {
-                    *z = z.plus_scaled(*w, *r);
+                for (k, r) in rotation.iter().enumerate() {
+                    next = next.plus_scaled(isa, weights[k * chunks + c].load(isa), *r);
                 }
+                *z = next.store(isa);
             }
             for (r, a) in rotation.iter_mut().zip(&advance) {
                 *r *= *a;
@@ -736,9 +903,10 @@ fn run(e: Exact<'_>) -> Result<Statistics, SimulationError> {
             t = end;
         }
         t = target;
-        let known = match &mut rates {
-            Some(r) => {
+        let point = match &mut outputs {
+            Outputs::Samples(r, motion) => {
                 r.at(
+                    isa,
                     target,
                     &z,
                     &h_modal,
@@ -747,22 +915,25 @@ fn run(e: Exact<'_>) -> Result<Statistics, SimulationError> {
                     &harmonics,
                     &rotation,
                 );
-                Some(Known {
-                    qdd: r
-                        .projection
-                        .at(&r.zd)
-                        .ok_or(SimulationError::Diverged { t: target })?,
-                    inputs: &r.inputs,
-                })
+                if !motion.at(isa, &z, &r.zd) {
+                    return Err(SimulationError::Diverged { t: target });
+                }
+                let sample = &mut motion.sample;
+                sample.t = target;
+                for (k, [u, ud, udd]) in r.inputs.iter().enumerate() {
+                    (sample.u[k], sample.ud[k], sample.udd[k]) = (*u, *ud, *udd);
+                }
+                Point::Sample {
+                    state: &motion.sample,
+                    qdd: &motion.qdd,
+                }
             }
-            None => None,
-        };
-        let point = Point {
-            t: target,
-            y: state
-                .at(&z)
-                .ok_or(SimulationError::Diverged { t: target })?,
-            known,
+            Outputs::State(state) => Point::State {
+                t: target,
+                y: state
+                    .at(&z)
+                    .ok_or(SimulationError::Diverged { t: target })?,
+            },
         };
         output(&point, sink)?;
         progress(target);
@@ -891,22 +1062,29 @@ mod tests {
         let y0 = [0.01, -0.02, 0.005, 0.1, 0.0, -0.05];
         let record = |modes: &[Stepped]| {
             let mut out = Vec::new();
-            run(Exact {
-                ss: &ss,
-                modal: &modal,
-                modes,
-                scale: &[1.0; 6],
-                rates_from: Some(3),
-                inputs: &inputs,
-                y0: &y0,
-                times: &times,
-                progress: &mut |_| {},
-                sink: &mut |p| {
-                    out.extend_from_slice(p.y);
-                    out.extend(p.known.iter().flat_map(|k| k.qdd));
-                    Ok(())
+            run(
+                Exact {
+                    ss: &ss,
+                    modal: &modal,
+                    modes,
+                    scale: &[1.0; 6],
+                    plain_form: Some(3),
+                    inputs: &inputs,
+                    y0: &y0,
+                    times: &times,
+                    progress: &mut |_| {},
+                    sink: &mut |p| {
+                        match p {
+                            Point::State { y, .. } => out.extend_from_slice(y),
+                            Point::Sample { state, qdd } => {
+                                out.extend(state.q.iter().chain(&state.qd).chain(*qdd));
+                            }
+                        }
+                        Ok(())
+                    },
                 },
-            })
+                crate::lanes::Portable,
+            )
             .unwrap();
             out
         };
@@ -918,6 +1096,95 @@ mod tests {
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
         assert!(worst <= 1e-14 * scale, "{worst:e} of {scale:e}");
         assert!(x.len() == 9 * times.len() - 3 && scale > 0.01);
+    }
+
+    /// The whole samples of a form `[q; q̇]` against the state's projection of the same run:
+    /// a chain of 11 masses (three blocks of rows, the last one partial), coupled dampers so
+    /// that the modes are complex, under a sine on the first mass and a constant load on the
+    /// last. q and q̇ are the same bit for bit (the same sums in the same order); q̈ is the
+    /// state equation's `A x + G w + g₀` at each sample, to rounding (measured: 1.1e-14 of the
+    /// largest q̈).
+    #[test]
+    fn whole_samples_match_the_state_and_its_equation() {
+        use crate::analysis::signals::Sine;
+        let n = 11;
+        let mut a = DMatrix::zeros(2 * n, 2 * n);
+        for i in 0..n {
+            a[(i, n + i)] = 1.0;
+            // Springs of 100 N/m and dampers of 0.3 N s/m between neighbours (and to ground
+            // at the first mass), masses of 1 kg.
+            for (j, w) in [(i, 2.0), (i.wrapping_sub(1), -1.0), (i + 1, -1.0)] {
+                if j < n {
+                    let w = if i == n - 1 && j == i { 1.0 } else { w };
+                    a[(n + i, j)] = -100.0 * w;
+                    a[(n + i, n + j)] = -0.3 * w;
+                }
+            }
+        }
+        let mut g = DMatrix::zeros(2 * n, 3);
+        g[(n, 0)] = 1.0;
+        let mut g0 = DVector::zeros(2 * n);
+        g0[2 * n - 1] = 0.2;
+        let ss = StateSpace {
+            a: a.clone(),
+            g: g.clone(),
+            g0: g0.clone(),
+        };
+        let modal = Modal::new(&a, MAX_CONDITION).unwrap();
+        let modes = stepped_modes(&modal);
+        let inputs = [Signal::Sines(vec![Sine {
+            amplitude: 1.5,
+            frequency_hz: 2.3,
+            phase_rad: 0.2,
+        }])];
+        let times = OutputTimes::new(3.0, 0.01).unwrap();
+        let y0: Vec<f64> = (0..2 * n).map(|i| 0.01 * (i as f64 - 7.0)).collect();
+        let record = |plain_form: Option<usize>| {
+            let mut out: Vec<(Vec<f64>, Vec<f64>, [f64; 3])> = Vec::new();
+            run(
+                Exact {
+                    ss: &ss,
+                    modal: &modal,
+                    modes: &modes,
+                    scale: &vec![1.0; 2 * n],
+                    plain_form,
+                    inputs: &inputs,
+                    y0: &y0,
+                    times: &times,
+                    progress: &mut |_| {},
+                    sink: &mut |p| {
+                        out.push(match p {
+                            Point::State { y, .. } => (y.to_vec(), Vec::new(), [0.0; 3]),
+                            Point::Sample { state, qdd } => (
+                                state.q.iter().chain(&state.qd).copied().collect(),
+                                qdd.to_vec(),
+                                [state.u[0], state.ud[0], state.udd[0]],
+                            ),
+                        });
+                        Ok(())
+                    },
+                },
+                crate::lanes::Portable,
+            )
+            .unwrap();
+            out
+        };
+        let (whole, state) = (record(Some(n)), record(None));
+        assert_eq!(whole.len(), times.len());
+        let (mut worst, mut largest) = (0.0f64, 0.0f64);
+        for (i, ((y, qdd, w), (x, ..))) in whole.iter().zip(&state).enumerate().skip(1) {
+            assert_eq!(y, x, "sample {i}");
+            let w = DVector::from_column_slice(w);
+            let xdot = &a * DVector::from_column_slice(y) + &g * w + &g0;
+            for (got, want) in qdd.iter().zip(xdot.rows(n, n).iter()) {
+                worst = worst.max((got - want).abs());
+                largest = largest.max(want.abs());
+            }
+        }
+        assert!(
+            largest > 0.1 && worst <= 1e-12 * largest,
+            "{worst:e} of {largest:e}"
+        );
     }
 
     #[test]

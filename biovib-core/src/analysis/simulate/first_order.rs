@@ -346,24 +346,6 @@ impl<'a> FirstOrder<'a> {
         }
     }
 
-    /// The sample at `(t, y)` of a form `y = [q; q̇]` whose accelerations and inputs the
-    /// method knows (see [`super::Known`]): copied, the model not evaluated.
-    pub(crate) fn sample_known(
-        &self,
-        t: f64,
-        y: &[f64],
-        known: &super::Known<'_>,
-        s: &mut DynState,
-        qdd: &mut [f64],
-    ) {
-        debug_assert_eq!(self.shape, Shape::Plain);
-        self.place(t, y, s);
-        for (k, [u, ud, udd]) in known.inputs.iter().enumerate() {
-            (s.u[k], s.ud[k], s.udd[k]) = (*u, *ud, *udd);
-        }
-        qdd.copy_from_slice(known.qdd);
-    }
-
     /// Work counted so far (steps not included).
     pub(crate) fn counts(&self) -> Statistics {
         Statistics {

@@ -596,24 +596,28 @@ pub fn simulate_into(
     let mut qdd = vec![0.0; n];
     let mut residual =
         crate::model::ConstraintValues::zeros(model.constraint_count(), n, inputs.len());
+    let constrained = model.constraint_count() > 0;
     let mut emit = |p: &Point<'_>| -> std::io::Result<()> {
-        let sampled = match &p.known {
-            Some(known) => {
-                sys.sample_known(p.t, p.y, known, &mut sample_state, &mut qdd);
-                Ok(0.0)
-            }
-            None => sys.sample(p.t, p.y, &mut sample_state, &mut qdd, &mut lambda),
+        let sampled = match *p {
+            Point::State { t, y } => sys.sample(t, y, &mut sample_state, &mut qdd, &mut lambda),
+            Point::Sample { .. } => Ok(0.0),
+        };
+        let (state, accelerations) = match *p {
+            Point::State { .. } => (&sample_state, &qdd[..]),
+            Point::Sample { state, qdd } => (state, qdd),
         };
         let drift = sampled.and_then(|d| {
-            if model.constraint_count() > 0 {
-                model.constraints(&sample_state, &mut residual)?;
+            if constrained {
+                model.constraints(state, &mut residual)?;
             }
             Ok(d)
         });
         match drift {
             Ok(d) => {
                 report.drift_max = report.drift_max.max(d);
-                report.residual_max = report.residual_max.max(residual.phi.amax());
+                if constrained {
+                    report.residual_max = report.residual_max.max(residual.phi.amax());
+                }
             }
             Err(e) => {
                 failure.replace(Some(model_error(e)));
@@ -622,8 +626,8 @@ pub fn simulate_into(
         }
         samples += 1;
         sink(&Sample {
-            state: &sample_state,
-            qdd: &qdd,
+            state,
+            qdd: accelerations,
             multipliers: &lambda,
         })
     };
@@ -645,23 +649,17 @@ pub fn simulate_into(
     })
 }
 
-/// An internal state on its way to a sample: `y` of the first-order form at `t` and, where
-/// the method knows them already, the accelerations and the inputs.
-pub(crate) struct Point<'a> {
-    /// Time, s.
-    pub t: f64,
-    /// The first-order state.
-    pub y: &'a [f64],
-    /// What the method knows besides (exact stepping of a form `y = [q; q̇]`).
-    pub known: Option<Known<'a>>,
-}
-
-/// Accelerations and inputs at a [`Point`], known to the method that computed it.
-pub(crate) struct Known<'a> {
-    /// q̈ of every coordinate.
-    pub qdd: &'a [f64],
-    /// `[u, u̇, ü]` of each input.
-    pub inputs: &'a [[f64; 3]],
+/// An output on its way to a sample.
+pub(crate) enum Point<'a> {
+    /// The first-order state `y` at time `t` (s), which the sample is made from.
+    State { t: f64, y: &'a [f64] },
+    /// The sample itself, with its accelerations and inputs, as the method computed it (exact
+    /// stepping of a model without constraints or massless coordinates, from its modal
+    /// solution: the model is not evaluated and nothing is copied).
+    Sample {
+        state: &'a crate::analysis::DynState,
+        qdd: &'a [f64],
+    },
 }
 
 /// Chooses and runs the method on the internal state `y0`.
@@ -677,7 +675,7 @@ fn run_method(
     let model = sys.model();
     if model.constraint_count() == model.dof() {
         let steps = kinematic(sys, y0, times, progress, &mut |t, y| {
-            sink(&Point { t, y, known: None })
+            sink(&Point::State { t, y })
         })?;
         let mut statistics = sys.counts();
         statistics.steps = steps;
@@ -712,7 +710,7 @@ fn run_method(
         m => m,
     };
     // The integrators pass the state alone.
-    let mut state_sink = |t: f64, y: &[f64]| sink(&Point { t, y, known: None });
+    let mut state_sink = |t: f64, y: &[f64]| sink(&Point::State { t, y });
     let signal_hz = sys.inputs().iter().map(signal_rate_hz).fold(0.0, f64::max);
     let (estimated, rate_hz) = match method {
         Method::Rk4 => {
