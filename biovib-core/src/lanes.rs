@@ -166,10 +166,11 @@ mod avx2 {
 }
 
 /// A computation that [`run_widest`] compiles for the widest vector unit the processor has: on
-/// [`Lanes`] of the instruction set it is given (the generated batched equations), or loops
-/// over arrays the compiler vectorises (the frequency responses' real-mode sums, exact
-/// stepping). `run` must be `#[inline(always)]`, so that its body is compiled inside the wide
-/// context.
+/// [`Lanes`] or other vectors of the instruction set it is given (the generated batched
+/// equations, exact stepping's steps and outputs), or loops over arrays the compiler vectorises
+/// (the frequency responses' real-mode sums, exact stepping's projection of a state with
+/// massless coordinates). `run` must be `#[inline(always)]`, so that its body is compiled
+/// inside the wide context.
 pub trait LaneKernel {
     /// What the computation returns.
     type Output;

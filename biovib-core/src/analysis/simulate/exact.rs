@@ -16,9 +16,9 @@
 //! coordinate (see [`Stepped`]), which halves the work per step and per output.
 //!
 //! An output projects the modes' state onto the model's state, `x = D Re(V ζ)` (see
-//! [`Projection`]); for a form `x = [q; q̇]` it projects `ζ̇ = λ ζ + F(t)` the same way onto q̈,
-//! in the same pass (see [`Motion`]), and takes the sines' values from their phases (see
-//! [`Rates`]), so that no output evaluates the model or a sine, and hands the sample on whole.
+//! [`Projection`]). For a form `x = [q; q̇]` it also projects `ζ̇ = λ ζ + F(t)` onto q̈ in the
+//! same pass (see [`Motion`]) and takes the sines' values from their phases (see [`Rates`]):
+//! no output evaluates the model or a sine, and each is handed on as a whole sample.
 //!
 //! Sines are harmonic, so a sine-driven run is exact to rounding at any step. Sampled inputs
 //! (a natural cubic spline) are cubic between their samples: steps end at the samples and the
@@ -216,8 +216,8 @@ pub(crate) enum NotExact {
 
 /// Steps a linear model exactly through the output times, passing each sample to `sink`.
 ///
-/// A model without massless coordinates gets its accelerations and inputs with each sample,
-/// from the modal solution itself (see [`Known`]), so that no output evaluates the model.
+/// A model without massless coordinates gets whole samples (see [`Motion`]): its
+/// accelerations and inputs from the modal solution, so that no output evaluates the model.
 pub(crate) fn integrate(
     sys: &super::FirstOrder<'_>,
     y0: &[f64],
@@ -382,7 +382,7 @@ impl<I: Isa> Wide<I> {
     }
 }
 
-/// `y = D Re(Σᵢ vᵢ ζᵢ) = Σᵢ D Re vᵢ · Re ζᵢ − D Im vᵢ · Im ζᵢ` for some rows of the state,
+/// `y = D Re(Σᵢ vᵢ ζᵢ) = Σᵢ D Re vᵢ · Re ζᵢ − D Im vᵢ · Im ζᵢ`, the whole state,
 /// over the stepped modes' columns of V. `D V` is split once into its parts (D holds powers of
 /// two: exact) and held by whole lanes of rows, chunk c of mode i at `c · modes + i` (the
 /// modes padded to whole lanes with zero columns): each chunk of y sums its modes in one
@@ -398,15 +398,16 @@ struct Projection {
 }
 
 impl Projection {
-    fn new(modal: &Modal, modes: &[Stepped], scale: &[f64], rows: std::ops::Range<usize>) -> Self {
-        let chunks = rows.len().div_ceil(LANES);
+    fn new(modal: &Modal, modes: &[Stepped], scale: &[f64]) -> Self {
+        let rows = modal.v.nrows();
+        let chunks = rows.div_ceil(LANES);
         let padded = modes.len().div_ceil(LANES) * LANES;
         let mut re = vec![[0.0; LANES]; chunks * padded];
         let mut im = re.clone();
-        for (j, r) in rows.clone().enumerate() {
+        for (r, d) in scale.iter().enumerate() {
             for (i, m) in modes.iter().enumerate() {
-                let v = modal.v[(r, m.column)] * scale[r];
-                let (c, l) = (j / LANES * padded + i, j % LANES);
+                let v = modal.v[(r, m.column)] * *d;
+                let (c, l) = (r / LANES * padded + i, r % LANES);
                 (re[c][l], im[c][l]) = (v.re, v.im);
             }
         }
@@ -414,7 +415,7 @@ impl Projection {
             re,
             im,
             modes: padded,
-            rows: rows.len(),
+            rows,
             out: vec![[0.0; LANES]; chunks],
         }
     }
@@ -470,8 +471,6 @@ struct Motion {
     im: Vec<Column>,
     /// Number of columns (the stepped modes, padded to whole lanes).
     modes: usize,
-    /// The coordinates n.
-    rows: usize,
     /// Blocks of rows.
     blocks: usize,
     /// The last output's sample: q and q̇ from here, t and the inputs from the stepper.
@@ -500,26 +499,25 @@ impl Motion {
             re,
             im,
             modes: padded,
-            rows: n,
             blocks,
             sample: DynState::zeros(n, inputs),
             qdd: vec![0.0; n],
         }
     }
 
-    /// q, q̇ and q̈ at the modes' state `ζ` and rate `ζ̇` (into the sample and `qdd`); false if any is
-    /// not finite. Written in `isa`'s vectors: left to the compiler, the sums of a block went
-    /// to the stack in halves of vectors.
+    /// q, q̇ and q̈ at the modes' state `ζ` and rate `ζ̇` (into the sample and `qdd`); false if
+    /// any is not finite. Written in `isa`'s vectors: left to the compiler, the sums of a block
+    /// went to the stack in halves of vectors.
     #[inline(always)]
     fn at<I: Isa>(&mut self, isa: I, z: &[ComplexLanes], zd: &[ComplexLanes]) -> bool {
-        let (ns, n) = (self.modes, self.rows);
+        let ns = self.modes;
         // 0 · y is zero for every finite y and NaN otherwise (see `Projection::at`).
         let zero = isa.splat(0.0);
         let mut finite = zero;
         for b in 0..self.blocks {
             let (re, im) = (&self.re[b * ns..][..ns], &self.im[b * ns..][..ns]);
             // q, q̇ and q̈, each by chunks of the block's rows.
-            let mut sum = [[zero; BLOCK]; 3];
+            let mut sums = [[zero; BLOCK]; 3];
             let columns = re.chunks_exact(LANES).zip(im.chunks_exact(LANES));
             for ((re, im), (z, zd)) in columns.zip(z.iter().zip(zd)) {
                 for m in 0..LANES {
@@ -529,33 +527,33 @@ impl Motion {
                         let (pr, pi) = (isa.load(re[m][0][c]), isa.load(im[m][0][c]));
                         let (vr, vi) = (isa.load(re[m][1][c]), isa.load(im[m][1][c]));
                         let term = |ar, ai, wr, wi| isa.sub(isa.mul(ar, wr), isa.mul(ai, wi));
-                        sum[0][c] = isa.add(sum[0][c], term(pr, pi, zr, zi));
-                        sum[1][c] = isa.add(sum[1][c], term(vr, vi, zr, zi));
-                        sum[2][c] = isa.add(sum[2][c], term(vr, vi, dr, di));
+                        sums[0][c] = isa.add(sums[0][c], term(pr, pi, zr, zi));
+                        sums[1][c] = isa.add(sums[1][c], term(vr, vi, zr, zi));
+                        sums[2][c] = isa.add(sums[2][c], term(vr, vi, dr, di));
                     }
                 }
             }
             let first = b * BLOCK * LANES;
-            let len = (n - first).min(BLOCK * LANES);
-            let mut rows = [[0.0; LANES]; BLOCK];
-            for (k, sum) in sum.iter().enumerate() {
-                for (c, s) in sum.iter().enumerate() {
+            for (k, quantity) in sums.iter().enumerate() {
+                let mut rows = [[0.0; LANES]; BLOCK];
+                for (row, s) in rows.iter_mut().zip(quantity) {
                     finite = isa.add(finite, isa.mul(*s, zero));
-                    rows[c] = isa.store(*s);
+                    *row = isa.store(*s);
                 }
                 let to = match k {
                     0 => &mut self.sample.q[first..],
                     1 => &mut self.sample.qd[first..],
                     _ => &mut self.qdd[first..],
                 };
-                // A whole block by a copy of constant length (inlined, not a library call).
-                let rows = rows.as_flattened();
+                // A whole block by a copy of constant length (inlined, not a library call):
+                // `to` holds one exactly when the block is whole.
+                let flat = rows.as_flattened();
                 match (
                     to.first_chunk_mut::<{ BLOCK * LANES }>(),
-                    rows.first_chunk(),
+                    flat.first_chunk(),
                 ) {
-                    (Some(to), Some(rows)) if len == BLOCK * LANES => *to = *rows,
-                    _ => to[..len].copy_from_slice(&rows[..len]),
+                    (Some(to), Some(flat)) => *to = *flat,
+                    _ => to.copy_from_slice(&flat[..to.len()]),
                 }
             }
         }
@@ -574,12 +572,11 @@ struct Rates {
     forcing: Vec<ComplexLanes>,
     /// ζ̇ of each stepped mode.
     zd: Vec<ComplexLanes>,
-    /// `[u, u̇, ü]` of each input.
-    inputs: Vec<[f64; 3]>,
 }
 
 impl Rates {
-    /// The inputs at `t` and `ζ̇ = λ ζ + F(t)` (whose projection is the rates), `F` the modal
+    /// The time t and the inputs at t (into `sample`), and `ζ̇ = λ ζ + F(t)` (whose
+    /// projection is the rates), `F` the modal
     /// forcing at `t`: the constant load, the polynomial inputs' and each harmonic's at its
     /// phase `rotation`. A sine's value comes from its phase too (`Re(û e^{iωt})`, within the
     /// phase's ≤ 64 ulps of `Signal::eval`), so that no sine is evaluated per output.
@@ -588,6 +585,7 @@ impl Rates {
     fn at<I: Isa>(
         &mut self,
         isa: I,
+        sample: &mut DynState,
         t: f64,
         z: &[ComplexLanes],
         h_modal: &DMatrix<C64>,
@@ -596,8 +594,9 @@ impl Rates {
         harmonics: &[Harmonic],
         rotation: &[C64],
     ) {
-        for (w, sig) in self.inputs.iter_mut().zip(inputs) {
-            *w = match sig {
+        sample.t = t;
+        for (k, sig) in inputs.iter().enumerate() {
+            [sample.u[k], sample.ud[k], sample.udd[k]] = match sig {
                 Signal::Sines(_) => [0.0; 3],
                 other => other.eval(t),
             };
@@ -606,8 +605,9 @@ impl Rates {
         for (hm, r) in harmonics.iter().zip(rotation) {
             if let Some((k, uhat)) = hm.input {
                 let (u, w) = (uhat * r, hm.omega);
-                let sum = &mut self.inputs[k];
-                *sum = [sum[0] + u.re, sum[1] - w * u.im, sum[2] - w * w * u.re];
+                sample.u[k] += u.re;
+                sample.ud[k] -= w * u.im;
+                sample.udd[k] -= w * w * u.re;
             }
         }
         // F: the constant load, the polynomial inputs (one mode at a time: rare), then λζ
@@ -615,7 +615,7 @@ impl Rates {
         let nu = inputs.len();
         self.zd.copy_from_slice(&self.load);
         for &k in polynomial {
-            let [u, ud, udd] = self.inputs[k];
+            let (u, ud, udd) = (sample.u[k], sample.ud[k], sample.udd[k]);
             for i in 0..h_modal.nrows() {
                 let f = h_modal[(i, k)] * u
                     + h_modal[(i, nu + k)] * ud
@@ -738,7 +738,7 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
     let chunks = z.len();
     // A form [q; q̇] gets whole samples (see `Motion`), any other its state y = D Re(Σ v ζ).
     let mut outputs = match plain_form {
-        None => Outputs::State(Projection::new(modal, modes, scale, 0..n2)),
+        None => Outputs::State(Projection::new(modal, modes, scale)),
         Some(n) => Outputs::Samples(
             Rates {
                 lambda: ComplexLanes::of(&lambda),
@@ -748,7 +748,6 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
                     .flat_map(|hm| ComplexLanes::of(&hm.forcing))
                     .collect(),
                 zd: vec![ComplexLanes::default(); chunks],
-                inputs: vec![[0.0; 3]; nu],
             },
             Motion::new(modal, modes, scale, n, nu),
         ),
@@ -907,6 +906,7 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
             Outputs::Samples(r, motion) => {
                 r.at(
                     isa,
+                    &mut motion.sample,
                     target,
                     &z,
                     &h_modal,
@@ -917,11 +917,6 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
                 );
                 if !motion.at(isa, &z, &r.zd) {
                     return Err(SimulationError::Diverged { t: target });
-                }
-                let sample = &mut motion.sample;
-                sample.t = target;
-                for (k, [u, ud, udd]) in r.inputs.iter().enumerate() {
-                    (sample.u[k], sample.ud[k], sample.udd[k]) = (*u, *ud, *udd);
                 }
                 Point::Sample {
                     state: &motion.sample,
@@ -1099,11 +1094,13 @@ mod tests {
     }
 
     /// The whole samples of a form `[q; q̇]` against the state's projection of the same run:
-    /// a chain of 11 masses (three blocks of rows, the last one partial), coupled dampers so
-    /// that the modes are complex, under a sine on the first mass and a constant load on the
-    /// last. q and q̇ are the same bit for bit (the same sums in the same order); q̈ is the
-    /// state equation's `A x + G w + g₀` at each sample, to rounding (measured: 1.1e-14 of the
-    /// largest q̈).
+    /// a chain of 11 masses (two blocks of rows, the second partial: three chunks of four),
+    /// dampers between neighbours and, at every third mass, to ground (not proportional to the
+    /// springs: the modes are complex and coupled), under a sine on the first mass and a
+    /// constant load on the last. q and q̇ are the same bit for bit (the same sums in the same
+    /// order); q̈ is the state equation's `A x + G w + g₀` at each sample, to rounding
+    /// (measured: 1.1e-14 of the largest q̈). Both run on the widest vector unit and on
+    /// arrays, with the same results bit for bit.
     #[test]
     fn whole_samples_match_the_state_and_its_equation() {
         use crate::analysis::signals::Sine;
@@ -1119,6 +1116,9 @@ mod tests {
                     a[(n + i, j)] = -100.0 * w;
                     a[(n + i, n + j)] = -0.3 * w;
                 }
+            }
+            if i % 3 == 0 {
+                a[(n + i, n + i)] -= 0.5;
             }
         }
         let mut g = DMatrix::zeros(2 * n, 3);
@@ -1139,37 +1139,40 @@ mod tests {
         }])];
         let times = OutputTimes::new(3.0, 0.01).unwrap();
         let y0: Vec<f64> = (0..2 * n).map(|i| 0.01 * (i as f64 - 7.0)).collect();
-        let record = |plain_form: Option<usize>| {
+        let record = |plain_form: Option<usize>, widest: bool| {
             let mut out: Vec<(Vec<f64>, Vec<f64>, [f64; 3])> = Vec::new();
-            run(
-                Exact {
-                    ss: &ss,
-                    modal: &modal,
-                    modes: &modes,
-                    scale: &vec![1.0; 2 * n],
-                    plain_form,
-                    inputs: &inputs,
-                    y0: &y0,
-                    times: &times,
-                    progress: &mut |_| {},
-                    sink: &mut |p| {
-                        out.push(match p {
-                            Point::State { y, .. } => (y.to_vec(), Vec::new(), [0.0; 3]),
-                            Point::Sample { state, qdd } => (
-                                state.q.iter().chain(&state.qd).copied().collect(),
-                                qdd.to_vec(),
-                                [state.u[0], state.ud[0], state.udd[0]],
-                            ),
-                        });
-                        Ok(())
-                    },
+            let exact = Exact {
+                ss: &ss,
+                modal: &modal,
+                modes: &modes,
+                scale: &vec![1.0; 2 * n],
+                plain_form,
+                inputs: &inputs,
+                y0: &y0,
+                times: &times,
+                progress: &mut |_| {},
+                sink: &mut |p| {
+                    out.push(match p {
+                        Point::State { y, .. } => (y.to_vec(), Vec::new(), [0.0; 3]),
+                        Point::Sample { state, qdd } => (
+                            state.q.iter().chain(&state.qd).copied().collect(),
+                            qdd.to_vec(),
+                            [state.u[0], state.ud[0], state.udd[0]],
+                        ),
+                    });
+                    Ok(())
                 },
-                crate::lanes::Portable,
-            )
+            };
+            if widest {
+                run_widest(exact)
+            } else {
+                run(exact, crate::lanes::Portable)
+            }
             .unwrap();
             out
         };
-        let (whole, state) = (record(Some(n)), record(None));
+        let (whole, state) = (record(Some(n), true), record(None, true));
+        assert!(whole == record(Some(n), false) && state == record(None, false));
         assert_eq!(whole.len(), times.len());
         let (mut worst, mut largest) = (0.0f64, 0.0f64);
         for (i, ((y, qdd, w), (x, ..))) in whole.iter().zip(&state).enumerate().skip(1) {

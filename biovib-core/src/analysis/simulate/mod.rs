@@ -598,13 +598,13 @@ pub fn simulate_into(
         crate::model::ConstraintValues::zeros(model.constraint_count(), n, inputs.len());
     let constrained = model.constraint_count() > 0;
     let mut emit = |p: &Point<'_>| -> std::io::Result<()> {
-        let sampled = match *p {
-            Point::State { t, y } => sys.sample(t, y, &mut sample_state, &mut qdd, &mut lambda),
-            Point::Sample { .. } => Ok(0.0),
-        };
-        let (state, accelerations) = match *p {
-            Point::State { .. } => (&sample_state, &qdd[..]),
-            Point::Sample { state, qdd } => (state, qdd),
+        let (sampled, state, accelerations) = match *p {
+            Point::State { t, y } => (
+                sys.sample(t, y, &mut sample_state, &mut qdd, &mut lambda),
+                &sample_state,
+                &qdd[..],
+            ),
+            Point::Sample { state, qdd: known } => (Ok(0.0), state, known),
         };
         let drift = sampled.and_then(|d| {
             if constrained {
