@@ -240,8 +240,12 @@ fn auto_meets_the_tolerance(damped: bool) {
             };
             let err = relative_error(&auto, &reference);
             eprintln!("{what}: {method:?} {err:.1e}");
-            // Exact stepping is exact to rounding (the reference's own accuracy is about
-            // 1e-12 here); the integrators of the nonlinear models meet the promise.
+            // Exact stepping is exact to rounding: against this reference, a product of f64
+            // matrix exponentials, it is off by up to 1.1e-11 (the Goel body; 3.0e-12 the ISO
+            // body, ≤ 3.8e-13 the others), against a 40-digit solution of a similar run by
+            // 6.7e-14 and 1.1e-14 in q (`tests/reference/exact_reference.py`), so the
+            // reference bounds the comparison. The integrators of the nonlinear models meet
+            // the promise.
             let bound = if method == Method::Exact {
                 1e-10
             } else {
@@ -299,10 +303,11 @@ fn steady_state(model: &dyn DynModel, what: &str) {
         }
     }
     eprintln!("{what}: steady state, Exact {worst:.1e}");
-    // The eigenvalues span 30 to 1.1·10⁸ 1/s: the eigen-decomposition's rounding, about
-    // ε·|λ|max/|λ|min ≈ 10⁻⁹, bounds exact stepping (measured 3.6·10⁻¹⁰ here, and 2.4·10⁻⁹
-    // from a displaced start against a 60-digit matrix exponential).
-    assert!(worst < 1e-9, "{what}: steady state {worst:.1e} off");
+    // The eigenvalues span 30 to 1.1·10⁸ 1/s: the eigen-solver's rounding, about
+    // ε·|λ|max/|λ|min ≈ 10⁻⁹ of the slow modes, bounded exact stepping (3.6·10⁻¹⁰ here)
+    // until each eigenpair was refined by a Newton step (`analysis/eigenbasis.rs`):
+    // measured 2.9·10⁻¹⁴.
+    assert!(worst < 1e-12, "{what}: steady state {worst:.1e} off");
 }
 
 /// A tension-only ligament from the origin to a point mass (x, y), and a base-excited Duffing

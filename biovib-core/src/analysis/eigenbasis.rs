@@ -1,7 +1,8 @@
-//! The eigenbasis `A = V Λ V⁻¹` of a real state matrix (faer's eigen-solver), checked: the
-//! exact stepping of linear models and the complex-mode frequency responses use it.
+//! The eigenbasis `A = V Λ V⁻¹` of a real state matrix (faer's eigen-solver, each eigenpair
+//! refined by Newton's method), checked: the exact stepping of linear models and the
+//! complex-mode frequency responses use it.
 
-use nalgebra::{Complex, DMatrix};
+use nalgebra::{Complex, DMatrix, DVector};
 
 type C64 = Complex<f64>;
 
@@ -29,12 +30,14 @@ impl Modal {
             let z = u[(i, j)];
             C64::new(z.re, z.im)
         });
-        let lambda: Vec<C64> = (0..n)
+        let mut lambda: Vec<C64> = (0..n)
             .map(|i| {
                 let z = s.column_vector()[i];
                 C64::new(z.re, z.im)
             })
             .collect();
+        let mut v = v;
+        refine(a, &mut lambda, &mut v);
         let v_inv = v.clone().try_inverse()?;
         let norm1 = |m: &DMatrix<C64>| {
             (0..m.ncols())
@@ -62,6 +65,151 @@ impl Modal {
             condition,
         })
     }
+}
+
+/// Refines the eigenpairs `(λ, v)` of `a` by a Newton step on `A v = λ v` (see
+/// [`newton_step`]), the residual `r = A v − λ v` summed in twice the working precision (each
+/// product's rounding error kept by Dekker's product, each sum's by Knuth's two-sum). A
+/// backward-stable eigen-solver leaves residuals of the order of ε‖A‖, which for the slow
+/// modes of a stiff model are many ulps of λ‖v‖: on the ISO body (modes from 34 to
+/// 16 340 1/s) the eigenvectors' residuals were up to 3.7e-15 of λ‖v‖ and exact stepping from
+/// a displaced start 5.1e-12 of the amplitude off a 40-digit solution after 2 s; refined,
+/// 2.5e-16 and 1.1e-14 (`tests/reference/exact_reference.py`). Every pair is refined: leaving
+/// out those whose residual was already within 4 ulps of λ‖v‖ left the ISO body's fastest
+/// mode as it was, and exact stepping 5.0e-12 off again. A pair of exactly conjugate
+/// eigenpairs (as a real eigen-solver returns them) is refined once and kept conjugate, so
+/// that exact stepping still folds it.
+fn refine(a: &DMatrix<f64>, lambda: &mut [C64], v: &mut DMatrix<C64>) {
+    let n = a.nrows();
+    // Each pair's leader (the first of a conjugate pair) and its partner.
+    let mut done = vec![false; n];
+    let mut pairs = Vec::new();
+    for j in 0..n {
+        if done[j] {
+            continue;
+        }
+        done[j] = true;
+        let partner = (lambda[j].im != 0.0)
+            .then(|| {
+                (j + 1..n).find(|&k| {
+                    !done[k]
+                        && lambda[k] == lambda[j].conj()
+                        && v.column(k)
+                            .iter()
+                            .zip(v.column(j).iter())
+                            .all(|(x, y)| *x == y.conj())
+                })
+            })
+            .flatten();
+        if let Some(k) = partner {
+            done[k] = true;
+        }
+        pairs.push((j, partner));
+    }
+    let (unrefined, basis) = (lambda.to_vec(), v.clone());
+    let Some(basis_inv) = basis.clone().try_inverse() else {
+        return;
+    };
+    for (j, partner) in pairs {
+        if let Some((lj, vj)) = newton_step(a, &unrefined, &basis, &basis_inv, j) {
+            lambda[j] = lj;
+            v.set_column(j, &vj);
+            if let Some(k) = partner {
+                lambda[k] = lj.conj();
+                v.set_column(k, &vj.map(|z| z.conj()));
+            }
+        }
+    }
+}
+
+/// One Newton step on the eigenpair j of the basis `(λ, V)`: the correction of
+/// `(A − λⱼI) δv − δλ vⱼ = −r` solved in the basis itself, `V⁻¹ r = e`: `δλ = eⱼ` and
+/// `δv = Σₖ≠ⱼ vₖ eₖ / (λⱼ − λₖ)`, two products with `V⁻¹` and V (an LU factorisation of
+/// `A − λⱼI` for each pair made the refinement 1.2–1.4 times as slow, with the same
+/// eigenvalues). The basis's own errors enter only the correction, itself of the order of
+/// ε‖A‖: the step squares the pair's error, leaving the residual's own rounding, and gives the
+/// ISO body's eigenvalues as a 20-digit reference rounds them (see the test). `None` if the
+/// step does not reduce the residual (or it is not finite: Dekker's product overflows beyond
+/// 2⁹⁹⁶).
+fn newton_step(
+    a: &DMatrix<f64>,
+    lambda: &[C64],
+    v: &DMatrix<C64>,
+    v_inv: &DMatrix<C64>,
+    j: usize,
+) -> Option<(C64, DVector<C64>)> {
+    let vj = v.column(j).into_owned();
+    let r = residual(a, lambda[j], &vj);
+    let e = v_inv * &r;
+    let mut next = vj.clone();
+    for (k, ek) in e.iter().enumerate() {
+        let gap = lambda[j] - lambda[k];
+        if k != j && gap != C64::new(0.0, 0.0) {
+            next.axpy(*ek / gap, &v.column(k), C64::new(1.0, 0.0));
+        }
+    }
+    let mut next_lambda = lambda[j] + e[j];
+    if lambda[j].im == 0.0 && vj.iter().all(|z| z.im == 0.0) {
+        // A real pair stays real: the conjugate modes' terms cancel in exact arithmetic.
+        next_lambda.im = 0.0;
+        next.iter_mut().for_each(|z| z.im = 0.0);
+    }
+    (residual(a, next_lambda, &next).norm() < r.norm()).then_some((next_lambda, next))
+}
+
+/// `x · y` and its rounding error exactly, `x y = p + e` (Dekker's product of Veltkamp's
+/// halves: plain operations, where a fused multiply-add without the processor's instruction
+/// is a library call), for |x|, |y| below 2⁹⁹⁶.
+fn two_product(x: f64, y: f64) -> (f64, f64) {
+    let split = |a: f64| {
+        let c = 134_217_729.0 * a; // 2²⁷ + 1
+        let hi = c - (c - a);
+        (hi, a - hi)
+    };
+    let p = x * y;
+    let ((xh, xl), (yh, yl)) = (split(x), split(y));
+    (p, ((xh * yh - p) + xh * yl + xl * yh) + xl * yl)
+}
+
+/// `A v − λ v`, each entry summed in twice the working precision (Ogita, Rump and Oishi's
+/// `Dot2`): the products' rounding errors by Dekker's product, the sums' by two-sum.
+fn residual(a: &DMatrix<f64>, lambda: C64, v: &DVector<C64>) -> DVector<C64> {
+    /// A sum and its accumulated rounding errors.
+    #[derive(Clone, Copy, Default)]
+    struct Dot2 {
+        sum: f64,
+        error: f64,
+    }
+    impl Dot2 {
+        fn add(&mut self, x: f64, y: f64) {
+            let (p, e) = two_product(x, y);
+            let t = self.sum + p;
+            let z = t - self.sum;
+            self.error += ((self.sum - (t - z)) + (p - z)) + e;
+            self.sum = t;
+        }
+    }
+    let n = a.nrows();
+    // By columns of A (its storage order), each entry's terms still in the order j = 0, 1, …;
+    // A's zeros add nothing and are skipped.
+    let mut parts = vec![[Dot2::default(); 2]; n];
+    for (column, vj) in a.column_iter().zip(v.iter()) {
+        for (part, x) in parts.iter_mut().zip(column.iter()) {
+            if *x != 0.0 {
+                part[0].add(*x, vj.re);
+                part[1].add(*x, vj.im);
+            }
+        }
+    }
+    DVector::from_fn(n, |i, _| {
+        let [mut re, mut im] = parts[i];
+        let (vr, vi) = (v[i].re, v[i].im);
+        re.add(-lambda.re, vr);
+        re.add(lambda.im, vi);
+        im.add(-lambda.re, vi);
+        im.add(-lambda.im, vr);
+        C64::new(re.sum + re.error, im.sum + im.error)
+    })
 }
 
 /// Diagonal scaling `d` (powers of two, so exact) that balances `a`: `D⁻¹ A D` has rows and
@@ -112,4 +260,80 @@ pub(crate) fn balance(a: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
         }
     }
     (b, d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The state matrix of the ISO 4-DOF body (its published parameters, as `biovib
+    /// linearize body-4dof-iso` prints it), whose slowest mode (|λ| = 34 1/s) sits beside one
+    /// at 16 340 1/s, against its eigenvalues to 20 digits (mpmath's `eig` at 40 digits on the
+    /// same entries). Unrefined, the eigenvalues were off by up to 1.9e-15 of themselves and
+    /// the eigenvectors' residuals 4.7e-16 (the fastest mode) to 3.7e-15 of λ‖v‖; refined, the
+    /// eigenvalues are the reference's, rounded, and the residuals ≤ 2.5e-16 of λ‖v‖
+    /// (measured), so that the bound of 4e-16 fails if any pair is left unrefined.
+    #[test]
+    fn refined_eigenvalues_are_accurate_relative_to_themselves() {
+        #[rustfmt::skip]
+        let rows: [[f64; 8]; 8] = [
+            [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+            [-267014720.87378636, 24429.611650485436, 0.0, 0.0,
+             -160.93446601941744, 70.14563106796116, 0.0, 0.0],
+            [25006.21118012422, -36007.45341614907, 11001.242236024844, 0.0,
+             71.80124223602485, -440.0, 368.19875776397515, 0.0],
+            [0.0, 1974.5819397993307, -2787.7369007803786, 813.1549609810478,
+             0.0, 66.08695652173913, -86.19397993311037, 20.10702341137123],
+            [0.0, 0.0, 2631.313131313131, -2631.313131313131,
+             0.0, 0.0, 65.06493506493506, -65.06493506493506],
+        ];
+        let a = DMatrix::from_fn(8, 8, |i, j| rows[i][j]);
+        #[allow(clippy::excessive_precision)]
+        let want = [
+            C64::new(-11.953729596658961373, 31.339838347070925602),
+            C64::new(-53.969284642868098836, 0.0),
+            C64::new(-48.532707123316285599, 52.763828562360415109),
+            C64::new(-416.3119176702807618, 0.0),
+            C64::new(-80.469652632181757186, 16340.232852766816685),
+        ];
+        let (balanced, _) = balance(&a);
+        let modal = Modal::new(&balanced, 1e8).unwrap();
+        let mut worst = 0.0f64;
+        for w in want {
+            let got = modal
+                .lambda
+                .iter()
+                .map(|l| C64::new(l.re, l.im.abs()))
+                .min_by(|x, y| (x - w).norm().total_cmp(&(y - w).norm()))
+                .unwrap();
+            worst = worst.max((got - w).norm() / w.norm());
+        }
+        assert!(
+            worst <= 4.0 * f64::EPSILON,
+            "off by {worst:.1e} of the eigenvalue"
+        );
+        // Each eigenvector's residual, summed in twice the precision, relative to its own
+        // eigenvalue rather than to ‖A‖.
+        let residual_worst = (0..8)
+            .map(|j| {
+                let v = modal.v.column(j).into_owned();
+                residual(&balanced, modal.lambda[j], &v).norm()
+                    / (modal.lambda[j].norm() * v.norm())
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            residual_worst <= 4e-16,
+            "residual {residual_worst:.1e} of λ‖v‖"
+        );
+        // The pairs stay exactly conjugate, so that exact stepping folds them.
+        for j in 0..8 {
+            assert!((0..8).any(|k| {
+                modal.lambda[k] == modal.lambda[j].conj()
+                    && (0..8).all(|i| modal.v[(i, k)] == modal.v[(i, j)].conj())
+            }));
+        }
+    }
 }

@@ -11,10 +11,10 @@
 //!   [`LinearSystem`].
 //! - [`equilibrium_path`]: equilibria, constraint forces, outputs and modes along a parameter.
 //! - [`LigamentLaw`]: the ligament force–elongation law (published and the seed's printed form).
-//! - [`population`]: natural frequencies of many subjects with parameters drawn from
+//! - [`population`](fn@population): natural frequencies of many subjects with parameters drawn from
 //!   distributions, in parallel and reproducibly.
 //! - [`Signal`]: sines, sweeps, sampled inputs, with consistent u, u̇, ü.
-//! - [`simulate_into`] / [`simulate`]: time histories, streamed sample by sample, by exact
+//! - [`simulate_into`] / [`simulate`](fn@simulate): time histories, streamed sample by sample, by exact
 //!   stepping for linear models or adaptive integration (feature `ode`).
 
 mod constraints;

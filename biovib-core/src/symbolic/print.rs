@@ -1,4 +1,4 @@
-//! Printers: readable infix text (which [`super::parse`] reads back to the same node) and LaTeX.
+//! Printers: readable infix text (which [`super::parse`](fn@super::parse) reads back to the same node) and LaTeX.
 //!
 //! The infix language: numbers, symbol names, `+ - * / ^` (`^` binds tightest and is right
 //! associative; unary minus binds weaker than `^`), the functions `sin cos tan exp ln sqrt abs

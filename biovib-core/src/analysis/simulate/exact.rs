@@ -182,7 +182,7 @@ pub(crate) struct StateSpace {
 
 impl StateSpace {
     /// The state-space form of a linear model about the zero state, in the first-order form
-    /// of [`crate::analysis::state_space`] (`x = [q; q̇]`, or `[q; q̇_r]` with massless
+    /// of [`crate::analysis::state_space`](mod@crate::analysis::state_space) (`x = [q; q̇]`, or `[q; q̇_r]` with massless
     /// coordinates): the constant forcing enters as one more input column.
     pub(crate) fn of(model: &dyn DynModel) -> Result<StateSpace, ModelError> {
         use crate::analysis::state_space::{FormError, first_order_form, input_columns};
