@@ -242,8 +242,9 @@ fn auto_meets_the_tolerance(damped: bool) {
             eprintln!("{what}: {method:?} {err:.1e}");
             // Exact stepping is exact to rounding: against this reference, a product of f64
             // matrix exponentials, it is off by up to 1.1e-11 (the Goel body; 3.0e-12 the ISO
-            // body, ≤ 3.8e-13 the others), against a 40-digit solution of a similar run by
-            // 6.7e-14 and 1.1e-14 in q (`tests/reference/exact_reference.py`), so the
+            // body, ≤ 3.8e-13 the others), against a 40-digit solution of a similar run the
+            // Goel body by 6.7e-14 and the ISO body by 1.0e-14 in q
+            // (`tests/reference/exact_reference.py`), so the
             // reference bounds the comparison. The integrators of the nonlinear models meet
             // the promise.
             let bound = if method == Method::Exact {

@@ -24,9 +24,10 @@ use biovib_macros::lagrangian;
 /// a spring of 6.5·10¹⁰ N/m sits within 10⁻⁶ of its mass's position in band; as an absolute
 /// coordinate its spring force would be the difference of two nearly equal numbers, which
 /// loses digits: measured against a 60-digit matrix exponential, exact stepping from a
-/// displaced state was 1.8·10⁻⁸ of the motion off with absolute node coordinates and is
-/// 2.4·10⁻⁹ off with stretches (the rest is the rounding of an eigen-decomposition whose
-/// eigenvalues span 30 to 1.1·10⁸ 1/s).
+/// displaced state was 1.8·10⁻⁸ of the motion off with absolute node coordinates and
+/// 2.4·10⁻⁹ off with stretches; the rest was the rounding of an eigen-decomposition whose
+/// eigenvalues span 30 to 1.1·10⁸ 1/s, and with each eigenpair refined by a Newton step it is
+/// 2.4·10⁻¹² off (`tests/reference/maxwell_exponential.py`).
 ///
 /// **What the reading changes.** The arms' corner frequencies k*ᵢ/(2π cᵢ) are 77 kHz and
 /// 18 MHz at levels 1–2 — there the arms are pure dashpots in band, as in `body-4dof-iso` —

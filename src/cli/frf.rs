@@ -22,6 +22,9 @@ pub enum FrfFormat {
 }
 
 /// `biovib frf <id> --output … --from HZ --to HZ [--points N] [--log] [--input U]`.
+// The fields' comments are the command's help text, written for a terminal: their `[…]` and
+// `<…>` are the usual placeholders of a command line, not rustdoc's links or HTML.
+#[allow(rustdoc::invalid_html_tags)]
 #[derive(clap::Args, Debug)]
 pub struct FrfArgs {
     #[command(flatten)]

@@ -17,6 +17,9 @@ use crate::analysis::{
 use crate::biovib_core::flat_unit;
 
 /// `biovib population <id> --vary NAME=DIST … [--samples N] [--seed S]`.
+// The fields' comments are the command's help text, written for a terminal: their `[…]` and
+// `<…>` are the usual placeholders of a command line, not rustdoc's links or HTML.
+#[allow(rustdoc::invalid_html_tags)]
 #[derive(clap::Args, Debug)]
 pub struct PopulationArgs {
     #[command(flatten)]

@@ -57,6 +57,9 @@ const JSON_NUMBERS: f64 = 5e7;
 const PLOT_POINTS: usize = 20_000;
 
 /// `biovib simulate <id> --t-end T --dt-out DT [--excitation U=SIGNAL]… [--out FILE]`.
+// The fields' comments are the command's help text, written for a terminal: their `[…]` and
+// `<…>` are the usual placeholders of a command line, not rustdoc's links or HTML.
+#[allow(rustdoc::broken_intra_doc_links)]
 #[derive(clap::Args, Debug)]
 pub struct SimulateArgs {
     #[command(flatten)]

@@ -16,7 +16,7 @@ Needs mpmath (pip install mpmath) and the release binary (cargo build --release)
 
     python3 tests/reference/exact_reference.py [--biovib PATH] [--t-end 2] [--dt-out 1e-3]
 """
-import argparse, csv, io, json, subprocess, sys
+import argparse, csv, io, json, math, subprocess, sys
 from pathlib import Path
 
 import mpmath as mp
@@ -42,7 +42,9 @@ def check(binary, model, f_hz, t_end, dt_out, amplitude=1e-3):
         "--excitation", f"{lin['inputs'][0]}=sine:amplitude={amplitude},frequency={f_hz}"])
     rows = list(csv.DictReader(io.StringIO(out.decode())))
     columns = list(rows[0].keys())[1:1 + n2]
-    w = 2 * mp.pi * mp.mpf(f_hz)
+    # The program's own ω and output times, as f64 (2πf rounded, t as printed): the reference
+    # then solves exactly the equation the program steps.
+    w = mp.mpf(math.tau * f_hz)
     # u = A sin(ωt) = Re(û e^{iωt}) with û = −iA; w = [u, u', u''] on the first input.
     uhat = mp.mpc(0, -amplitude)
     what = [uhat, mp.mpc(0, 1) * w * uhat, -(w ** 2) * uhat]
@@ -56,11 +58,14 @@ def check(binary, model, f_hz, t_end, dt_out, amplitude=1e-3):
     err, big = [0.0, 0.0], [0.0, 0.0]
     for k in range(1, 21):
         row = rows[round(k * (len(rows) - 1) / 20)]
-        t = mp.mpf(row["t"])
+        t = mp.mpf(float(row["t"]))
         x = mp.expm(a * t) * start + particular(t)
         for i, c in enumerate(columns):
             part = 0 if i < n else 1
-            err[part] = max(err[part], abs(float(x[i]) - float(row[c])))
+            got = float(row[c])
+            if not math.isfinite(got):
+                sys.exit(f"{model}: {c} = {got} at t = {row['t']}")
+            err[part] = max(err[part], abs(float(x[i]) - got))
             big[part] = max(big[part], abs(float(x[i])))
     return err[0] / big[0], err[1] / big[1]
 

@@ -20,7 +20,10 @@ pub(crate) struct Modal {
 
 impl Modal {
     /// The eigenbasis of `a`, or `None` when the condition number of V (1-norm) exceeds
-    /// `max_condition` or the decomposition does not reproduce `A V = V Λ`.
+    /// `max_condition` or the decomposition does not reproduce `A V = V Λ`. The eigenpairs are
+    /// refined (see [`refine`]); should the refined basis fail these checks where the
+    /// eigen-solver's passes (a cluster of eigenvalues whose vectors the steps turned towards
+    /// one another), the eigen-solver's is kept.
     pub(crate) fn new(a: &DMatrix<f64>, max_condition: f64) -> Option<Modal> {
         let n = a.nrows();
         let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
@@ -30,14 +33,26 @@ impl Modal {
             let z = u[(i, j)];
             C64::new(z.re, z.im)
         });
-        let mut lambda: Vec<C64> = (0..n)
+        let lambda: Vec<C64> = (0..n)
             .map(|i| {
                 let z = s.column_vector()[i];
                 C64::new(z.re, z.im)
             })
             .collect();
-        let mut v = v;
-        refine(a, &mut lambda, &mut v);
+        let (mut refined_lambda, mut refined_v) = (lambda.clone(), v.clone());
+        refine(a, &mut refined_lambda, &mut refined_v);
+        Self::checked(a, refined_lambda, refined_v, max_condition)
+            .or_else(|| Self::checked(a, lambda, v, max_condition))
+    }
+
+    /// The basis `(λ, V)` with V⁻¹ and its condition, if it passes the checks of [`Modal::new`].
+    fn checked(
+        a: &DMatrix<f64>,
+        lambda: Vec<C64>,
+        v: DMatrix<C64>,
+        max_condition: f64,
+    ) -> Option<Modal> {
+        let n = a.nrows();
         let v_inv = v.clone().try_inverse()?;
         let norm1 = |m: &DMatrix<C64>| {
             (0..m.ncols())
@@ -74,7 +89,7 @@ impl Modal {
 /// modes of a stiff model are many ulps of λ‖v‖: on the ISO body (modes from 34 to
 /// 16 340 1/s) the eigenvectors' residuals were up to 3.7e-15 of λ‖v‖ and exact stepping from
 /// a displaced start 5.1e-12 of the amplitude off a 40-digit solution after 2 s; refined,
-/// 2.5e-16 and 1.1e-14 (`tests/reference/exact_reference.py`). Every pair is refined: leaving
+/// 2.5e-16 and 1.0e-14 (`tests/reference/exact_reference.py`). Every pair is refined: leaving
 /// out those whose residual was already within 4 ulps of λ‖v‖ left the ISO body's fastest
 /// mode as it was, and exact stepping 5.0e-12 off again. A pair of exactly conjugate
 /// eigenpairs (as a real eigen-solver returns them) is refined once and kept conjugate, so
@@ -127,10 +142,15 @@ fn refine(a: &DMatrix<f64>, lambda: &mut [C64], v: &mut DMatrix<C64>) {
 /// `δv = Σₖ≠ⱼ vₖ eₖ / (λⱼ − λₖ)`, two products with `V⁻¹` and V (an LU factorisation of
 /// `A − λⱼI` for each pair made the refinement 1.2–1.4 times as slow, with the same
 /// eigenvalues). The basis's own errors enter only the correction, itself of the order of
-/// ε‖A‖: the step squares the pair's error, leaving the residual's own rounding, and gives the
-/// ISO body's eigenvalues as a 20-digit reference rounds them (see the test). `None` if the
-/// step does not reduce the residual (or it is not finite: Dekker's product overflows beyond
-/// 2⁹⁹⁶).
+/// ε‖A‖ for well-separated eigenvalues: the step squares the pair's error, leaving the
+/// residual's own rounding, and gives the ISO body's eigenvalues as a 20-digit reference rounds
+/// them (see the test). Within a cluster of nearly repeated eigenvalues the small gaps make the
+/// correction large, a turn of v within the cluster's subspace: the Goel body's five
+/// overdamped modes at 0.015 1/s moved by up to 2.4e-4 of themselves, and refined so it was
+/// stepped exactly to 6.6e-14 of a 40-digit solution, against 2.7e-12 with those steps
+/// refused. (`Modal::new` keeps the eigen-solver's basis should the refined one fail its
+/// checks.) `None` if the step does not reduce the residual relative to ‖v‖, or is not finite
+/// (Dekker's product overflows beyond 2⁹⁹⁶).
 fn newton_step(
     a: &DMatrix<f64>,
     lambda: &[C64],
@@ -154,12 +174,13 @@ fn newton_step(
         next_lambda.im = 0.0;
         next.iter_mut().for_each(|z| z.im = 0.0);
     }
-    (residual(a, next_lambda, &next).norm() < r.norm()).then_some((next_lambda, next))
+    let better = residual(a, next_lambda, &next).norm() / next.norm() < r.norm() / vj.norm();
+    better.then_some((next_lambda, next))
 }
 
 /// `x · y` and its rounding error exactly, `x y = p + e` (Dekker's product of Veltkamp's
 /// halves: plain operations, where a fused multiply-add without the processor's instruction
-/// is a library call), for |x|, |y| below 2⁹⁹⁶.
+/// is a library call), for |x|, |y| below 2⁹⁹⁶ and products above the underflow (≈ 2⁻⁹⁶⁹).
 fn two_product(x: f64, y: f64) -> (f64, f64) {
     let split = |a: f64| {
         let c = 134_217_729.0 * a; // 2²⁷ + 1
@@ -334,6 +355,40 @@ mod tests {
                 modal.lambda[k] == modal.lambda[j].conj()
                     && (0..8).all(|i| modal.v[(i, k)] == modal.v[(i, j)].conj())
             }));
+        }
+    }
+
+    /// Two equal oscillators (1 kg, 100 N/m, 0.1 N s/m each to the ground) coupled by a weak
+    /// spring: with 10⁻⁶ N/m their eigenvalues are 5·10⁻⁸ 1/s apart, so that a Newton step
+    /// turns each eigenvector within their plane. The basis stays as well conditioned as the
+    /// eigen-solver's (22) and each residual falls to rounding (≤ 1.7e-16 of λ‖v‖, measured;
+    /// up to 3.0e-14 unrefined). With 10⁻¹¹ N/m (5·10⁻¹³ 1/s apart) the eigen-solver's vectors
+    /// miss `A V = V Λ` by up to 1e-3 of ‖A‖, and `Modal::new` refuses them, unrefined (as it
+    /// does for most couplings from 3·10⁻¹⁰ to 3·10⁻¹⁴ N/m); refined, their residuals are
+    /// ≤ 2.3e-15 of λ‖v‖ and the condition 22.4 (measured).
+    #[test]
+    fn nearly_repeated_eigenvalues_keep_their_basis() {
+        let (k, c) = (100.0, 0.1);
+        for (kc, bound) in [(1e-6, 4e-16), (1e-11, 1e-14)] {
+            #[rustfmt::skip]
+            let a = DMatrix::from_row_slice(4, 4, &[
+                0.0, 0.0, 1.0, 0.0,
+                0.0, 0.0, 0.0, 1.0,
+                -(k + kc), kc, -c, 0.0,
+                kc, -(k + kc), 0.0, -c,
+            ]);
+            let modal = Modal::new(&a, 1e8).unwrap();
+            assert!(
+                modal.condition < 30.0,
+                "{kc}: condition {}",
+                modal.condition
+            );
+            for j in 0..4 {
+                let v = modal.v.column(j).into_owned();
+                let lambda = modal.lambda[j];
+                let r = residual(&a, lambda, &v).norm() / (lambda.norm() * v.norm());
+                assert!(r <= bound, "{kc}, mode {j}: residual {r:.1e}");
+            }
         }
     }
 }

@@ -464,7 +464,8 @@ type Column = [[[f64; LANES]; BLOCK]; 2];
 /// (`V_q̇ = V_q Λ` for an exact eigenbasis, which would make `V_q̇` unnecessary; but an
 /// eigen-solver's residual in the first block row then enters q̈ multiplied by λ: for the
 /// worst-conditioned model of the catalogue q̈ was off by 1.5e-11 of its largest value
-/// against the model's own accelerations, against 1.8e-13 this way.)
+/// against the model's own accelerations, against 1.8e-13 this way, both measured before the
+/// eigenpairs were refined.)
 struct Motion {
     /// Block b, mode i at `b · modes + i`: the real and imaginary parts.
     re: Vec<Column>,
