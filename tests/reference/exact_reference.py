@@ -11,7 +11,10 @@ round-trip decimals, so the same f64 values):
     x(t) = e^{A t} (x0 − x_p(0)) + x_p(t),   x_p(t) = Re(X e^{iωt}),   (iωI − A) X = G ŵ,
 
 at 20 evenly spaced output times. The error is reported relative to the largest |q| and the
-largest |q'| of the reference, separately. Exit status 1 if any q is off by more than 1e-12.
+largest |q'| of the reference, separately. Exit status 1 if any q is off by more than 1e-12 or
+any q' by more than 1e-11 (q' of the ISO body is 1.9e-12 off over 10 s). The reference leaves
+out a constant load: the script checks that each model, at rest at its linearisation's zero
+state without input, stays there, and that the run's columns are the state's.
 Needs mpmath (pip install mpmath) and the release binary (cargo build --release).
 
     python3 tests/reference/exact_reference.py [--biovib PATH] [--t-end 2] [--dt-out 1e-3]
@@ -30,6 +33,12 @@ MODELS = [("hand-arm-8dof", 100.0), ("hand-arm-3dof-suggs-mishoe", 50.0), ("body
 def check(binary, model, f_hz, t_end, dt_out, amplitude=1e-3):
     mp.mp.dps = 40
     lin = json.loads(subprocess.check_output([binary, "linearize", model]))
+    if any(v != 0 for v in lin["q"] + lin["qd"]):
+        sys.exit(f"{model}: linearised about a nonzero state, which the reference leaves out")
+    rest = subprocess.check_output([binary, "simulate", model, "--method", "exact", "--t-end",
+                                    "0.01", "--dt-out", "0.005", "--format", "csv"])
+    if any(float(x) != 0 for r in list(csv.reader(io.StringIO(rest.decode())))[1:] for x in r[1:]):
+        sys.exit(f"{model}: moves from rest without input (a constant load the reference lacks)")
     a, g = mp.matrix(lin["matrices"]["A"]), mp.matrix(lin["matrices"]["B"])
     n2 = a.rows
     n, nu = n2 // 2, g.cols // 3
@@ -42,6 +51,8 @@ def check(binary, model, f_hz, t_end, dt_out, amplitude=1e-3):
         "--excitation", f"{lin['inputs'][0]}=sine:amplitude={amplitude},frequency={f_hz}"])
     rows = list(csv.DictReader(io.StringIO(out.decode())))
     columns = list(rows[0].keys())[1:1 + n2]
+    if columns != lin["state_space"]["state"]:
+        sys.exit(f"{model}: columns {columns} are not the state {lin['state_space']['state']}")
     # The program's own ω and output times, as f64 (2πf rounded, t as printed): the reference
     # then solves exactly the equation the program steps.
     w = mp.mpf(math.tau * f_hz)
@@ -76,13 +87,13 @@ def main():
     ap.add_argument("--t-end", type=float, default=2.0)
     ap.add_argument("--dt-out", type=float, default=1e-3)
     args = ap.parse_args()
-    worst = 0.0
+    worst_q, worst_qd = 0.0, 0.0
     print(f"exact stepping over {args.t_end} s every {args.dt_out} s against 40 digits:")
     for model, f in MODELS:
         q, qd = check(args.biovib, model, f, args.t_end, args.dt_out)
-        worst = max(worst, q)
+        worst_q, worst_qd = max(worst_q, q), max(worst_qd, qd)
         print(f"  {model:28} {f:6.1f} Hz   q {q:.1e}   q' {qd:.1e}  (of the largest)")
-    sys.exit(0 if worst <= 1e-12 else 1)
+    sys.exit(0 if worst_q <= 1e-12 and worst_qd <= 1e-11 else 1)
 
 
 if __name__ == "__main__":

@@ -18,48 +18,46 @@ pub(crate) struct Modal {
     pub condition: f64,
 }
 
+/// How much worse conditioned than the eigen-solver's a refined basis may be and still be
+/// preferred. Exact stepping's rounding grows with the condition of V, so a factor of two
+/// costs at most a bit, against the one to two digits the refinement gains; within a cluster
+/// of nearly repeated eigenvalues, where every vector of the cluster's subspace has a small
+/// residual, a Newton step can turn the vectors towards one another, and the condition is
+/// what shows it (in the tests' two weakly coupled oscillators, 35 051 against the
+/// eigen-solver's 15.2). No model of the catalogue comes near: each refined basis is as well
+/// conditioned as the eigen-solver's, to four digits.
+const CONDITION_GROWTH: f64 = 2.0;
+
 impl Modal {
     /// The eigenbasis of `a`, or `None` when the condition number of V (1-norm) exceeds
     /// `max_condition` or the decomposition does not reproduce `A V = V Λ`. The eigenpairs are
-    /// refined (see [`refine`]); should the refined basis fail these checks where the
-    /// eigen-solver's passes (a cluster of eigenvalues whose vectors the steps turned towards
-    /// one another), the eigen-solver's is kept.
+    /// refined (see [`refine`]); the eigen-solver's basis is kept instead when the refined one
+    /// fails these checks or is more than [`CONDITION_GROWTH`] times worse conditioned, and
+    /// the eigen-solver's passes them.
     pub(crate) fn new(a: &DMatrix<f64>, max_condition: f64) -> Option<Modal> {
-        let n = a.nrows();
-        let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
-        let eig = faer::linalg::solvers::Eigen::new_from_real(fa.as_ref()).ok()?;
-        let (u, s) = (eig.U(), eig.S());
-        let v = DMatrix::from_fn(n, n, |i, j| {
-            let z = u[(i, j)];
-            C64::new(z.re, z.im)
-        });
-        let lambda: Vec<C64> = (0..n)
-            .map(|i| {
-                let z = s.column_vector()[i];
-                C64::new(z.re, z.im)
-            })
-            .collect();
-        let (mut refined_lambda, mut refined_v) = (lambda.clone(), v.clone());
-        refine(a, &mut refined_lambda, &mut refined_v);
-        Self::checked(a, refined_lambda, refined_v, max_condition)
-            .or_else(|| Self::checked(a, lambda, v, max_condition))
+        let (lambda, v) = eigen(a)?;
+        let v_inv = v.clone().try_inverse()?;
+        let (refined_lambda, refined_v) = refine(a, &lambda, &v, &v_inv);
+        let refined = refined_v
+            .clone()
+            .try_inverse()
+            .and_then(|inv| Self::checked(a, refined_lambda, refined_v, inv, max_condition));
+        match refined {
+            Some(r) if r.condition <= CONDITION_GROWTH * condition(&v, &v_inv) => Some(r),
+            refined => Self::checked(a, lambda, v, v_inv, max_condition).or(refined),
+        }
     }
 
-    /// The basis `(λ, V)` with V⁻¹ and its condition, if it passes the checks of [`Modal::new`].
+    /// The basis `(λ, V)` with its V⁻¹, if it passes the checks of [`Modal::new`].
     fn checked(
         a: &DMatrix<f64>,
         lambda: Vec<C64>,
         v: DMatrix<C64>,
+        v_inv: DMatrix<C64>,
         max_condition: f64,
     ) -> Option<Modal> {
         let n = a.nrows();
-        let v_inv = v.clone().try_inverse()?;
-        let norm1 = |m: &DMatrix<C64>| {
-            (0..m.ncols())
-                .map(|j| m.column(j).iter().map(|z| z.norm()).sum::<f64>())
-                .fold(0.0, f64::max)
-        };
-        let condition = norm1(&v) * norm1(&v_inv);
+        let condition = condition(&v, &v_inv);
         if !condition.is_finite() || condition > max_condition {
             return None;
         }
@@ -82,32 +80,52 @@ impl Modal {
     }
 }
 
-/// Refines the eigenpairs `(λ, v)` of `a` by a Newton step on `A v = λ v` (see
-/// [`newton_step`]), the residual `r = A v − λ v` summed in twice the working precision (each
-/// product's rounding error kept by Dekker's product, each sum's by Knuth's two-sum). A
-/// backward-stable eigen-solver leaves residuals of the order of ε‖A‖, which for the slow
-/// modes of a stiff model are many ulps of λ‖v‖: on the ISO body (modes from 34 to
-/// 16 340 1/s) the eigenvectors' residuals were up to 3.7e-15 of λ‖v‖ and exact stepping from
-/// a displaced start 5.1e-12 of the amplitude off a 40-digit solution after 2 s; refined,
-/// 2.5e-16 and 1.0e-14 (`tests/reference/exact_reference.py`). Every pair is refined: leaving
-/// out those whose residual was already within 4 ulps of λ‖v‖ left the ISO body's fastest
-/// mode as it was, and exact stepping 5.0e-12 off again. A pair of exactly conjugate
-/// eigenpairs (as a real eigen-solver returns them) is refined once and kept conjugate, so
-/// that exact stepping still folds it.
-fn refine(a: &DMatrix<f64>, lambda: &mut [C64], v: &mut DMatrix<C64>) {
+/// The eigen-solver's eigenvalues and eigenvectors of `a` (faer's, unrefined).
+fn eigen(a: &DMatrix<f64>) -> Option<(Vec<C64>, DMatrix<C64>)> {
     let n = a.nrows();
-    // Each pair's leader (the first of a conjugate pair) and its partner.
-    let mut done = vec![false; n];
-    let mut pairs = Vec::new();
+    let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let eig = faer::linalg::solvers::Eigen::new_from_real(fa.as_ref()).ok()?;
+    let (u, s) = (eig.U(), eig.S());
+    let v = DMatrix::from_fn(n, n, |i, j| {
+        let z = u[(i, j)];
+        C64::new(z.re, z.im)
+    });
+    let lambda = (0..n)
+        .map(|i| {
+            let z = s.column_vector()[i];
+            C64::new(z.re, z.im)
+        })
+        .collect();
+    Some((lambda, v))
+}
+
+/// The condition number ‖V‖₁‖V⁻¹‖₁ of a basis.
+fn condition(v: &DMatrix<C64>, v_inv: &DMatrix<C64>) -> f64 {
+    let norm1 = |m: &DMatrix<C64>| {
+        (0..m.ncols())
+            .map(|j| m.column(j).iter().map(|z| z.norm()).sum::<f64>())
+            .fold(0.0, f64::max)
+    };
+    norm1(v) * norm1(v_inv)
+}
+
+/// Each eigenpair `j` with its exactly conjugate partner, if any (`(j, Some(k))`, j < k, the
+/// partner not listed again): the eigenvalue `λₖ = λ̄ⱼ` and the eigenvector `vₖ = v̄ⱼ` bit for
+/// bit, as a real eigen-solver returns them. The refinement keeps such pairs conjugate and
+/// exact stepping steps each as one coordinate.
+pub(crate) fn conjugate_pairs(lambda: &[C64], v: &DMatrix<C64>) -> Vec<(usize, Option<usize>)> {
+    let n = lambda.len();
+    let mut taken = vec![false; n];
+    let mut pairs = Vec::with_capacity(n);
     for j in 0..n {
-        if done[j] {
+        if taken[j] {
             continue;
         }
-        done[j] = true;
+        taken[j] = true;
         let partner = (lambda[j].im != 0.0)
             .then(|| {
                 (j + 1..n).find(|&k| {
-                    !done[k]
+                    !taken[k]
                         && lambda[k] == lambda[j].conj()
                         && v.column(k)
                             .iter()
@@ -117,40 +135,58 @@ fn refine(a: &DMatrix<f64>, lambda: &mut [C64], v: &mut DMatrix<C64>) {
             })
             .flatten();
         if let Some(k) = partner {
-            done[k] = true;
+            taken[k] = true;
         }
         pairs.push((j, partner));
     }
-    let (unrefined, basis) = (lambda.to_vec(), v.clone());
-    let Some(basis_inv) = basis.clone().try_inverse() else {
-        return;
-    };
-    for (j, partner) in pairs {
-        if let Some((lj, vj)) = newton_step(a, &unrefined, &basis, &basis_inv, j) {
-            lambda[j] = lj;
-            v.set_column(j, &vj);
+    pairs
+}
+
+/// The eigenpairs `(λ, V)` of `a` (with `V⁻¹`), each refined by a Newton step on
+/// `A v = λ v` (see [`newton_step`]), the residual `r = A v − λ v` summed in twice the working
+/// precision (each product's rounding error kept by Dekker's product, each sum's by Knuth's
+/// two-sum). A backward-stable eigen-solver leaves residuals of the order of ε‖A‖, which for
+/// the slow modes of a stiff model are many ulps of λ‖v‖: on the ISO body (modes from 34 to
+/// 16 340 1/s) the eigenvectors' residuals were up to 3.7e-15 of λ‖v‖ and exact stepping from
+/// a displaced start 5.1e-12 of the amplitude off a 40-digit solution after 2 s; refined,
+/// 2.5e-16 and 1.0e-14 (`tests/reference/exact_reference.py`). Every pair is refined: leaving
+/// out those whose residual was already within 4 ulps of λ‖v‖ left the ISO body's fastest
+/// mode as it was, and exact stepping 5.0e-12 off again. A pair of exactly conjugate
+/// eigenpairs ([`conjugate_pairs`]) is refined once and kept conjugate, so that exact stepping
+/// still folds it. A pair whose step does not lower its residual is kept as it was.
+fn refine(
+    a: &DMatrix<f64>,
+    lambda: &[C64],
+    v: &DMatrix<C64>,
+    v_inv: &DMatrix<C64>,
+) -> (Vec<C64>, DMatrix<C64>) {
+    let (mut refined_lambda, mut refined_v) = (lambda.to_vec(), v.clone());
+    for (j, partner) in conjugate_pairs(lambda, v) {
+        if let Some((lj, vj)) = newton_step(a, lambda, v, v_inv, j) {
+            refined_lambda[j] = lj;
+            refined_v.set_column(j, &vj);
             if let Some(k) = partner {
-                lambda[k] = lj.conj();
-                v.set_column(k, &vj.map(|z| z.conj()));
+                refined_lambda[k] = lj.conj();
+                refined_v.set_column(k, &vj.map(|z| z.conj()));
             }
         }
     }
+    (refined_lambda, refined_v)
 }
 
-/// One Newton step on the eigenpair j of the basis `(λ, V)`: the correction of
-/// `(A − λⱼI) δv − δλ vⱼ = −r` solved in the basis itself, `V⁻¹ r = e`: `δλ = eⱼ` and
-/// `δv = Σₖ≠ⱼ vₖ eₖ / (λⱼ − λₖ)`, two products with `V⁻¹` and V (an LU factorisation of
-/// `A − λⱼI` for each pair made the refinement 1.2–1.4 times as slow, with the same
-/// eigenvalues). The basis's own errors enter only the correction, itself of the order of
-/// ε‖A‖ for well-separated eigenvalues: the step squares the pair's error, leaving the
-/// residual's own rounding, and gives the ISO body's eigenvalues as a 20-digit reference rounds
-/// them (see the test). Within a cluster of nearly repeated eigenvalues the small gaps make the
-/// correction large, a turn of v within the cluster's subspace: the Goel body's five
-/// overdamped modes at 0.015 1/s moved by up to 2.4e-4 of themselves, and refined so it was
-/// stepped exactly to 6.6e-14 of a 40-digit solution, against 2.7e-12 with those steps
-/// refused. (`Modal::new` keeps the eigen-solver's basis should the refined one fail its
-/// checks.) `None` if the step does not reduce the residual relative to ‖v‖, or is not finite
-/// (Dekker's product overflows beyond 2⁹⁹⁶).
+/// One Newton step on the eigenpair j of the basis `(λ, V)`: the correction of `(A − λⱼI) δv −
+/// δλ vⱼ = −r` solved in the basis itself, `V⁻¹ r = e`: `δλ = eⱼ` and `δv = Σₖ≠ⱼ vₖ eₖ / (λⱼ −
+/// λₖ)`, two products with `V⁻¹` and V (an LU factorisation of `A − λⱼI` for each pair made the
+/// refinement 1.2–1.4 times as slow, with the same eigenvalues). The basis's own errors enter
+/// only the correction, itself of the order of ε‖A‖ for well-separated eigenvalues: the step
+/// (nearly) squares the pair's error, leaving the residual's own rounding, and gives the ISO
+/// body's eigenvalues as a 20-digit reference rounds them (see the test). Within a cluster of
+/// nearly repeated eigenvalues the small gaps make the correction large, a turn of v within the
+/// cluster's subspace: the Goel body's five overdamped modes at 0.015 1/s moved by up to 2.4e-4
+/// of themselves, and refined so it was stepped exactly to 6.6e-14 of a 40-digit solution,
+/// against 2.7e-12 with those steps refused (`Modal::new` keeps the eigen-solver's basis should
+/// the refined one be much worse conditioned). `None` if the step does not reduce the residual
+/// relative to ‖v‖, or is not finite (Dekker's product overflows beyond 2⁹⁹⁶).
 fn newton_step(
     a: &DMatrix<f64>,
     lambda: &[C64],
@@ -358,37 +394,92 @@ mod tests {
         }
     }
 
-    /// Two equal oscillators (1 kg, 100 N/m, 0.1 N s/m each to the ground) coupled by a weak
-    /// spring: with 10⁻⁶ N/m their eigenvalues are 5·10⁻⁸ 1/s apart, so that a Newton step
-    /// turns each eigenvector within their plane. The basis stays as well conditioned as the
-    /// eigen-solver's (22) and each residual falls to rounding (≤ 1.7e-16 of λ‖v‖, measured;
-    /// up to 3.0e-14 unrefined). With 10⁻¹¹ N/m (5·10⁻¹³ 1/s apart) the eigen-solver's vectors
-    /// miss `A V = V Λ` by up to 1e-3 of ‖A‖, and `Modal::new` refuses them, unrefined (as it
-    /// does for most couplings from 3·10⁻¹⁰ to 3·10⁻¹⁴ N/m); refined, their residuals are
-    /// ≤ 2.3e-15 of λ‖v‖ and the condition 22.4 (measured).
+    /// Two equal oscillators (1 kg, 100 N/m, 0.1 N s/m each to the ground) coupled by a
+    /// spring of `coupling` N/m: their eigenvalues are about `coupling / 20` 1/s apart.
+    fn oscillators(coupling: f64) -> DMatrix<f64> {
+        let (k, c, kc) = (100.0, 0.1, coupling);
+        #[rustfmt::skip]
+        let a = DMatrix::from_row_slice(4, 4, &[
+            0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+            -(k + kc), kc, -c, 0.0,
+            kc, -(k + kc), 0.0, -c,
+        ]);
+        a
+    }
+
+    /// The largest residual of a basis's eigenpairs, relative to |λ| ‖v‖.
+    fn largest_residual(a: &DMatrix<f64>, modal: &Modal) -> f64 {
+        (0..a.nrows())
+            .map(|j| {
+                let v = modal.v.column(j).into_owned();
+                let lambda = modal.lambda[j];
+                residual(a, lambda, &v).norm() / (lambda.norm() * v.norm())
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The oscillators coupled by 10⁻⁶ N/m (eigenvalues 5·10⁻⁸ 1/s apart, so that a Newton
+    /// step turns each eigenvector within their plane): the basis stays as well conditioned
+    /// as the eigen-solver's (22) and each residual falls to rounding (≤ 1.7e-16 of λ‖v‖,
+    /// measured; up to 3.0e-14 unrefined). By 10⁻¹¹ N/m (5·10⁻¹³ 1/s apart) the
+    /// eigen-solver's vectors miss `A V = V Λ` by up to 1e-3 of ‖A‖, and the checks refuse
+    /// them; refined, their residuals are ≤ 2.3e-15 of λ‖v‖ and the condition 22.4
+    /// (measured). Uncoupled, the eigenvalues are exactly repeated and the steps within the
+    /// pair are left out (a zero gap).
     #[test]
     fn nearly_repeated_eigenvalues_keep_their_basis() {
-        let (k, c) = (100.0, 0.1);
-        for (kc, bound) in [(1e-6, 4e-16), (1e-11, 1e-14)] {
-            #[rustfmt::skip]
-            let a = DMatrix::from_row_slice(4, 4, &[
-                0.0, 0.0, 1.0, 0.0,
-                0.0, 0.0, 0.0, 1.0,
-                -(k + kc), kc, -c, 0.0,
-                kc, -(k + kc), 0.0, -c,
-            ]);
+        for (kc, bound) in [(1e-6, 4e-16), (1e-11, 1e-14), (0.0, 4e-16)] {
+            let a = oscillators(kc);
             let modal = Modal::new(&a, 1e8).unwrap();
             assert!(
                 modal.condition < 30.0,
                 "{kc}: condition {}",
                 modal.condition
             );
-            for j in 0..4 {
-                let v = modal.v.column(j).into_owned();
-                let lambda = modal.lambda[j];
-                let r = residual(&a, lambda, &v).norm() / (lambda.norm() * v.norm());
-                assert!(r <= bound, "{kc}, mode {j}: residual {r:.1e}");
-            }
+            let r = largest_residual(&a, &modal);
+            assert!(r <= bound, "{kc}: residual {r:.1e}");
         }
+    }
+
+    /// Over 200 couplings from 10⁻⁶ to 10⁻¹⁶ N/m, a twentieth of a decade apart, every basis
+    /// is accepted, its residuals within 2e-14 of λ‖v‖ (≤ 1.3e-14 measured), and never more
+    /// than `CONDITION_GROWTH` times worse conditioned than the eigen-solver's where that one
+    /// passes the checks. The eigen-solver's basis fails them at 87 of the couplings, and is
+    /// kept over a refined one more than twice as badly conditioned at 3 (35 051 against 15.2
+    /// at worst), measured: which couplings depends on the eigen-solver's roundings, so the
+    /// test asks that the choice be made right and that the eigen-solver's basis be kept at
+    /// least once, the branch it is there to reach.
+    #[test]
+    fn weak_couplings_keep_the_better_basis() {
+        let mut kept = 0;
+        for e in 0..200 {
+            let a = oscillators(10f64.powf(-6.0 - f64::from(e) / 20.0));
+            let (lambda, v) = eigen(&a).unwrap();
+            let v_inv = v.clone().try_inverse().unwrap();
+            let (refined_lambda, refined_v) = refine(&a, &lambda, &v, &v_inv);
+            let refined_inv = refined_v.clone().try_inverse().unwrap();
+            let refined = Modal::checked(&a, refined_lambda, refined_v, refined_inv, 1e8);
+            let solver = Modal::checked(&a, lambda, v, v_inv, 1e8);
+            let modal = Modal::new(&a, 1e8).unwrap();
+            let r = largest_residual(&a, &modal);
+            assert!(r <= 2e-14, "coupling {e}: residual {r:.1e}");
+            let chosen = match (refined, solver) {
+                (Some(r), Some(s)) if r.condition > CONDITION_GROWTH * s.condition => {
+                    kept += 1;
+                    s
+                }
+                (Some(r), _) => r,
+                (None, s) => s.unwrap(),
+            };
+            assert!(
+                modal.v == chosen.v && modal.lambda == chosen.lambda,
+                "coupling {e}"
+            );
+        }
+        assert!(
+            kept > 0,
+            "no coupling reached the choice of the eigen-solver's basis"
+        );
     }
 }

@@ -32,7 +32,7 @@ use nalgebra::{Complex, DMatrix, DVector};
 
 use super::{OutputTimes, Point, SimulationError, Statistics};
 use crate::analysis::dynamic::{DynModel, DynState};
-use crate::analysis::eigenbasis::{Modal, balance};
+use crate::analysis::eigenbasis::{Modal, balance, conjugate_pairs};
 use crate::analysis::signals::Signal;
 use crate::lanes::{Isa, LANES, LaneKernel, run_widest};
 use crate::model::ModelError;
@@ -123,35 +123,10 @@ impl Stepped {
 /// and eigenvector, as a real eigen-solver returns them) folded into one; every other
 /// eigenvalue by itself (always correct, merely slower).
 fn stepped_modes(modal: &Modal) -> Vec<Stepped> {
-    let n = modal.lambda.len();
-    let mut taken = vec![false; n];
-    let mut stepped = Vec::with_capacity(n);
-    for j in 0..n {
-        if taken[j] {
-            continue;
-        }
-        taken[j] = true;
-        let lj = modal.lambda[j];
-        let partner = (lj.im != 0.0)
-            .then(|| {
-                (j + 1..n).find(|&k| {
-                    !taken[k]
-                        && modal.lambda[k] == lj.conj()
-                        && modal
-                            .v
-                            .column(k)
-                            .iter()
-                            .zip(modal.v.column(j).iter())
-                            .all(|(a, b)| *a == b.conj())
-                })
-            })
-            .flatten();
-        if let Some(k) = partner {
-            taken[k] = true;
-        }
-        stepped.push(Stepped { column: j, partner });
-    }
-    stepped
+    conjugate_pairs(&modal.lambda, &modal.v)
+        .into_iter()
+        .map(|(column, partner)| Stepped { column, partner })
+        .collect()
 }
 
 /// Steps between exact evaluations of the harmonic inputs' phase `e^{iωt}`; in between it
