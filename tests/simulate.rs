@@ -69,6 +69,34 @@ fn oscillator_step_free_response_matches_the_closed_form() {
     }
 }
 
+/// A lightly damped oscillator swinging freely for 200 000 exact steps (20 s every 0.1 ms),
+/// against its closed form: the state is re-evaluated from the start every few hundred steps,
+/// so that the rounding of `e^{λh}`, the same in every step, does not accumulate. Measured:
+/// 2.8e-13 of the amplitude, against 1.7e-12 without the re-evaluation; the closed form in f64
+/// is itself off by up to ≈ ωt·ε ≈ 3e-13.
+#[test]
+fn exact_stepping_does_not_drift_over_many_steps() {
+    let (m, k, c) = (2.0, 8.0e3, 0.08);
+    let model = oscillator::Model::new(oscillator::Params { m, k, c });
+    let opts = Options {
+        t_end: 20.0,
+        dt_out: 1e-4,
+        method: Method::Exact,
+        ..Options::default()
+    };
+    let r = simulate(&model, &[Signal::Zero], [0.01], [0.0], &opts).unwrap();
+    let wn = (k / m).sqrt();
+    let zeta = c / (2.0 * (k * m).sqrt());
+    let wd = wn * (1.0 - zeta * zeta).sqrt();
+    let mut worst: f64 = 0.0;
+    for (t, q) in r.t.iter().zip(&r.q) {
+        let exact =
+            0.01 * (-zeta * wn * t).exp() * ((wd * t).cos() + zeta * wn / wd * (wd * t).sin());
+        worst = worst.max((q[0] - exact).abs() / 0.01);
+    }
+    assert!(worst <= 1e-12, "{worst:.1e} of the amplitude");
+}
+
 /// The steady state of a long sine run, amplitude and phase, equals the frequency response to
 /// 1e-4 (the transient has decayed by then: e^{−ζωt} < 1e-9).
 fn check_steady_state<M: Lagrangian<N, 1>, const N: usize>(

@@ -20,11 +20,13 @@
 //! same pass (see [`Motion`]) and takes the sines' values from their phases (see [`Rates`]):
 //! no output evaluates the model or a sine, and each is handed on as a whole sample.
 //!
-//! Sines are harmonic, so a sine-driven run is exact to rounding at any step. Sampled inputs
-//! (a natural cubic spline) are cubic between their samples: steps end at the samples and the
-//! quintic Hermite interpolant of u, u̇, ü at a step's ends reproduces the cubic exactly. Sweeps
-//! are neither: their steps are short enough (ω h ≤ 0.04) that the Hermite interpolant's error,
-//! ≤ A (ωh)⁶/46080, stays below 10⁻¹³ of the amplitude.
+//! Sines are harmonic, so a sine-driven run is exact to rounding at any step; and so that the
+//! steps' roundings do not accumulate over a long run, its state is evaluated from the start in
+//! one exact step every [`STATE_ANCHOR`] steps. Sampled inputs (a natural cubic spline) are
+//! cubic between their samples: steps end at the samples and the quintic Hermite interpolant of
+//! u, u̇, ü at a step's ends reproduces the cubic exactly. Sweeps are neither: their steps are
+//! short enough (ω h ≤ 0.04) that the Hermite interpolant's error, ≤ A (ωh)⁶/46080, stays below
+//! 10⁻¹³ of the amplitude.
 
 use std::f64::consts::TAU;
 
@@ -78,11 +80,16 @@ fn factorial(k: usize) -> f64 {
 
 /// `∫₀ʰ e^{λ(h−s)} e^{μs} ds`, without cancellation when μ is near λ.
 fn harmonic_integral(lambda: C64, mu: C64, h: f64) -> C64 {
+    harmonic_integral_given(lambda, mu, h, (lambda * h).exp(), (mu * h).exp())
+}
+
+/// [`harmonic_integral`] given `e^{λh}` and `e^{μh}`.
+fn harmonic_integral_given(lambda: C64, mu: C64, h: f64, e_lambda: C64, e_mu: C64) -> C64 {
     let d = (mu - lambda) * h;
     if d.norm() < 1.0 {
-        (lambda * h).exp() * h * phis(d)[1]
+        e_lambda * h * phis(d)[1]
     } else {
-        ((mu * h).exp() - (lambda * h).exp()) / (mu - lambda)
+        (e_mu - e_lambda) / (mu - lambda)
     }
 }
 
@@ -132,6 +139,17 @@ fn stepped_modes(modal: &Modal) -> Vec<Stepped> {
 /// Steps between exact evaluations of the harmonic inputs' phase `e^{iωt}`; in between it
 /// advances by multiplication with `e^{iωh}` (one rounding per step: ≤ 64 ulps).
 const PHASE_ANCHOR: usize = 64;
+
+/// Steps between exact evaluations of the modes' state from the start, when every input is
+/// harmonic (no sampled input, sweep or constant load):
+/// `ζ(t) = e^{λτ} ζ(t₀) + Σ F e^{iωt₀} ∫₀^τ e^{λ(τ−s)} e^{iωs} ds`, `τ = t − t₀`. In between,
+/// the state is stepped, and the rounding of a step, the same rounded `e^{λh}` in every step,
+/// accumulates: over 10 s at 10 kHz the hand–arm model's q was 2.3e-12 of its largest value
+/// off a 40-digit solution, and is 1.2e-13 so (`tests/reference/exact_reference.py`); a
+/// lightly damped oscillator over 200 000 steps 1.7e-12 and 2.8e-13 (`tests/simulate.rs`).
+/// Every 1 024 steps left the hand–arm model 1.2e-12 off. The cost, a complex exponential
+/// per mode and one per harmonic every 256 steps: 1.5–2.9 % of a run at 1 or 10 kHz.
+const STATE_ANCHOR: usize = 256;
 
 /// The coefficients `a₀ … a₅` of the quintic through `u, u̇, ü` at both ends of `[0, h]`.
 fn hermite(start: [f64; 3], end: [f64; 3], h: f64) -> [f64; 6] {
@@ -757,8 +775,15 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
     let mut advance = vec![zero; nh];
     let mut rotation = vec![zero; nh];
     let mut since_anchor = PHASE_ANCHOR;
+    let mut since_state_anchor = 0usize;
     let mut d = vec![[zero; 6]; ns];
     let mut t = times.get(0);
+    let start = t;
+    let start_rotation: Vec<C64> = harmonics
+        .iter()
+        .map(|hm| C64::from_polar(1.0, hm.omega * start))
+        .collect();
+    let mut anchor_rotation = vec![zero; nh];
     for i in 1..times.len() {
         let target = times.get(i);
         while t < target {
@@ -869,6 +894,28 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
                     next = next.plus_scaled(isa, weights[k * chunks + c].load(isa), *r);
                 }
                 *z = next.store(isa);
+            }
+            since_state_anchor += 1;
+            if !polynomial_forcing && since_state_anchor == STATE_ANCHOR {
+                // The state at `end` from the start's in one exact step (see STATE_ANCHOR).
+                let tau = end - start;
+                for (e, hm) in anchor_rotation.iter_mut().zip(&harmonics) {
+                    *e = C64::from_polar(1.0, hm.omega * tau);
+                }
+                for (i, (&lam, &z0)) in lambda.iter().zip(&folded).enumerate() {
+                    let e_lambda = (lam * tau).exp();
+                    let mut zi = e_lambda * z0;
+                    for ((hm, r0), e_mu) in
+                        harmonics.iter().zip(&start_rotation).zip(&anchor_rotation)
+                    {
+                        let mu = C64::new(0.0, hm.omega);
+                        zi += hm.forcing[i]
+                            * harmonic_integral_given(lam, mu, tau, e_lambda, *e_mu)
+                            * r0;
+                    }
+                    z[i / LANES].set(i % LANES, zi);
+                }
+                since_state_anchor = 0;
             }
             for (r, a) in rotation.iter_mut().zip(&advance) {
                 *r *= *a;
