@@ -217,7 +217,7 @@ fn newton_step(
 /// `x · y` and its rounding error exactly, `x y = p + e` (Dekker's product of Veltkamp's
 /// halves: plain operations, where a fused multiply-add without the processor's instruction
 /// is a library call), for |x|, |y| below 2⁹⁹⁶ and products above the underflow (≈ 2⁻⁹⁶⁹).
-fn two_product(x: f64, y: f64) -> (f64, f64) {
+pub(crate) fn two_product(x: f64, y: f64) -> (f64, f64) {
     let split = |a: f64| {
         let c = 134_217_729.0 * a; // 2²⁷ + 1
         let hi = c - (c - a);

@@ -34,7 +34,7 @@ use nalgebra::{Complex, DMatrix, DVector};
 
 use super::{OutputTimes, Point, SimulationError, Statistics};
 use crate::analysis::dynamic::{DynModel, DynState};
-use crate::analysis::eigenbasis::{Modal, balance, conjugate_pairs};
+use crate::analysis::eigenbasis::{Modal, balance, conjugate_pairs, two_product};
 use crate::analysis::signals::Signal;
 use crate::lanes::{Isa, LANES, LaneKernel, run_widest};
 use crate::model::ModelError;
@@ -150,6 +150,17 @@ const PHASE_ANCHOR: usize = 64;
 /// Every 1 024 steps left the hand–arm model 1.2e-12 off. The cost, a complex exponential
 /// per mode and one per harmonic every 256 steps: 1.5–2.9 % of a run at 1 or 10 kHz.
 const STATE_ANCHOR: usize = 256;
+
+/// `e^{iωt}` with the product ωt carried in twice the precision: `ωt = p + e` exactly
+/// (Dekker's product), `e^{iωt} = e^{ip} (1 + ie)` to within `e²/2`. Rounded to f64, ωt is off
+/// by up to half an ulp of itself (3e-14 rad at 10 s and 5 Hz), and each such error is a jump
+/// of the forcing's phase at an anchor; where the modes' contributions to q̇ cancel, as the ISO
+/// body's do, the jumps showed: its q̇ over 10 s at 1 kHz was 1.9e-12 of its largest value off a
+/// 40-digit solution, and is 4.5e-13 so (`tests/reference/exact_reference.py`).
+fn phase(omega: f64, t: f64) -> C64 {
+    let (p, e) = two_product(omega, t);
+    C64::from_polar(1.0, p) * C64::new(1.0, e)
+}
 
 /// The coefficients `a₀ … a₅` of the quintic through `u, u̇, ü` at both ends of `[0, h]`.
 fn hermite(start: [f64; 3], end: [f64; 3], h: f64) -> [f64; 6] {
@@ -779,10 +790,7 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
     let mut d = vec![[zero; 6]; ns];
     let mut t = times.get(0);
     let start = t;
-    let start_rotation: Vec<C64> = harmonics
-        .iter()
-        .map(|hm| C64::from_polar(1.0, hm.omega * start))
-        .collect();
+    let start_rotation: Vec<C64> = harmonics.iter().map(|hm| phase(hm.omega, start)).collect();
     let mut anchor_rotation = vec![zero; nh];
     for i in 1..times.len() {
         let target = times.get(i);
@@ -860,7 +868,7 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
             // of step length, otherwise advanced from the previous step's.
             if since_anchor == PHASE_ANCHOR {
                 for (r, hm) in rotation.iter_mut().zip(&harmonics) {
-                    *r = C64::from_polar(1.0, hm.omega * t);
+                    *r = phase(hm.omega, t);
                 }
                 since_anchor = 0;
             }
@@ -900,7 +908,7 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
                 // The state at `end` from the start's in one exact step (see STATE_ANCHOR).
                 let tau = end - start;
                 for (e, hm) in anchor_rotation.iter_mut().zip(&harmonics) {
-                    *e = C64::from_polar(1.0, hm.omega * tau);
+                    *e = phase(hm.omega, tau);
                 }
                 for (i, (&lam, &z0)) in lambda.iter().zip(&folded).enumerate() {
                     let e_lambda = (lam * tau).exp();
