@@ -97,6 +97,42 @@ fn exact_stepping_does_not_drift_over_many_steps() {
     assert!(worst <= 1e-12, "{worst:.1e} of the amplitude");
 }
 
+/// The ISO body under a 5 Hz sine from a displaced start, 10 s at 10 kHz: its output times
+/// 0.0001·k make steps whose lengths differ by ulps of t, against the same run every 2⁻¹³ s,
+/// whose steps are all alike. Its modes' contributions to q̇ cancel, so that any inconsistency
+/// between the steps and the forcing shows in q̇: at every half second the two runs' q̇ agree
+/// to 1e-12 of its largest value at those times. Measured 3.7e-13; 1.3e-11 without the first-order
+/// correction of each step for its length (`LATE` in `analysis/simulate/exact.rs`).
+#[test]
+fn exact_steps_of_unequal_length_stay_consistent() {
+    let model = body_4dof_iso::Model::new(body_4dof_iso::published());
+    let run = |dt_out: f64| {
+        let opts = Options {
+            t_end: 10.0,
+            dt_out,
+            method: Method::Exact,
+            ..Options::default()
+        };
+        let q0 = [1e-3, 0.0, 0.0, -1e-3];
+        simulate(&model, &[sine(1e-3, 5.0)], q0, [0.0; 4], &opts).unwrap()
+    };
+    let (decimal, binary) = (run(1e-4), run(2f64.powi(-13)));
+    // At the half seconds, past the start's transient, relative to the largest q̇ there.
+    let at = |k: usize| (&decimal.qd[5000 * k], &binary.qd[4096 * k]);
+    let largest = (1..=20)
+        .flat_map(|k| at(k).1.iter().copied())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut worst: f64 = 0.0;
+    for k in 1..=20 {
+        assert_eq!(decimal.t[5000 * k], binary.t[4096 * k]);
+        let (a, b) = at(k);
+        for (x, y) in a.iter().zip(b.iter()) {
+            worst = worst.max((x - y).abs() / largest);
+        }
+    }
+    assert!(worst <= 1e-12, "q̇ {worst:.1e} of its largest value apart");
+}
+
 /// The steady state of a long sine run, amplitude and phase, equals the frequency response to
 /// 1e-4 (the transient has decayed by then: e^{−ζωt} < 1e-9).
 fn check_steady_state<M: Lagrangian<N, 1>, const N: usize>(

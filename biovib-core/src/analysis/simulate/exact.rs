@@ -162,6 +162,20 @@ fn phase(omega: f64, t: f64) -> C64 {
     C64::from_polar(1.0, p) * C64::new(1.0, e)
 }
 
+/// The largest difference `late` between a step's length and the cached one, times the
+/// fastest rate of the modes and harmonics, for which the step is taken as the cached length
+/// and corrected to first order, `ζ(t + h) = ζ(t + h_c) + late · ζ̇(t + h_c)` (and the
+/// forcing's phase by `iω late`); beyond, the step's exponentials are computed anew. The steps
+/// between output times such as 0.0001·k differ by a few ulps of t. Computed anew for each
+/// such length, the exponentials' roundings differ from step to step, and taken as the cached
+/// length uncorrected, the state lags the forcing by the difference: either way the ISO body,
+/// whose modes' contributions to q̇ cancel, showed it in q̇, 1.3e-11 (and 2.2e-11 computed
+/// anew) of its largest value off a 40-digit solution over 10 s at 10 kHz; corrected, 4.3e-13
+/// (`tests/reference/exact_reference.py`). The correction's second order, `(late · rate)²/2`,
+/// stays below 5e-17. It costs 1.13–1.16 times the time of a run at 1 or 10 kHz (its outputs'
+/// steps all differ by ulps from the first).
+const LATE: f64 = 1e-8;
+
 /// The coefficients `a₀ … a₅` of the quintic through `u, u̇, ü` at both ends of `[0, h]`.
 fn hermite(start: [f64; 3], end: [f64; 3], h: f64) -> [f64; 6] {
     let [u0, v0, a0] = start;
@@ -792,6 +806,20 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
     let start = t;
     let start_rotation: Vec<C64> = harmonics.iter().map(|hm| phase(hm.omega, start)).collect();
     let mut anchor_rotation = vec![zero; nh];
+    // For a step longer than the cached length by `late`: the modes' rates at its end.
+    let lambda_lanes = ComplexLanes::of(&lambda);
+    let forcing_lanes: Vec<ComplexLanes> = harmonics
+        .iter()
+        .flat_map(|hm| ComplexLanes::of(&hm.forcing))
+        .collect();
+    let mut end_rotation = vec![zero; nh];
+    let mut polynomial_end = vec![ComplexLanes::default(); chunks];
+    // The fastest rate of the modes and the harmonics, 1/s: it bounds `late`'s second order.
+    let fastest = lambda
+        .iter()
+        .map(|l| l.norm())
+        .chain(harmonics.iter().map(|hm| hm.omega.abs()))
+        .fold(0.0, f64::max);
     for i in 1..times.len() {
         let target = times.get(i);
         while t < target {
@@ -810,10 +838,9 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
             // The step's φ-functions and harmonic integrals depend on h only: computed once
             // per step length (output steps are all alike but the last). Steps between
             // equally spaced outputs differ by the rounding of t only (h is the difference of
-            // two output times): lengths within a few ulps of t count as equal, an error no
-            // larger than the one the time grid itself carries.
-            let ulps_of_t = 4.0 * f64::EPSILON * end.abs().max(t.abs());
-            if cached_h.is_none_or(|c| (c - h).abs() > ulps_of_t) {
+            // two output times): such a step is taken as the cached length and corrected to
+            // first order for the difference (see LATE).
+            if cached_h.is_none_or(|c| (c - h).abs() * fastest > LATE) {
                 for (i, &lam) in lambda.iter().enumerate() {
                     let ph = phis(lam * h);
                     decay[i / LANES].set(i % LANES, ph[0]);
@@ -835,6 +862,7 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
                 cached_h = Some(h);
                 since_anchor = PHASE_ANCHOR;
             }
+            let late = cached_h.map_or(0.0, |c| h - c);
             if polynomial_forcing {
                 // Polynomial coefficients of the modal forcing, per power of s.
                 for (row, h0m) in d.iter_mut().zip(&h0) {
@@ -872,6 +900,22 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
                 }
                 since_anchor = 0;
             }
+            if late != 0.0 {
+                for ((e, r), a) in end_rotation.iter_mut().zip(&rotation).zip(&advance) {
+                    *e = *r * *a;
+                }
+                if polynomial_forcing {
+                    for (i, row) in d.iter().enumerate() {
+                        let mut value = zero;
+                        let mut sp = 1.0;
+                        for coefficient in row {
+                            value += *coefficient * sp;
+                            sp *= h;
+                        }
+                        polynomial_end[i / LANES].set(i % LANES, value);
+                    }
+                }
+            }
             // ζ ← e^{λh} ζ + the step's forcing, the products written out as `Complex`'s
             // (re = a.re b.re − a.im b.im, im = a.re b.im + a.im b.re) and each mode's sum in
             // the same order as one mode at a time: the decay, the polynomial terms, the
@@ -901,6 +945,16 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
                 for (k, r) in rotation.iter().enumerate() {
                     next = next.plus_scaled(isa, weights[k * chunks + c].load(isa), *r);
                 }
+                if late != 0.0 {
+                    let mut rate = lambda_lanes[c].load(isa).times(isa, next);
+                    for (k, e) in end_rotation.iter().enumerate() {
+                        rate = rate.plus_scaled(isa, forcing_lanes[k * chunks + c].load(isa), *e);
+                    }
+                    if polynomial_forcing {
+                        rate = rate.plus(isa, polynomial_end[c].load(isa));
+                    }
+                    next = next.plus_scaled(isa, rate, C64::new(late, 0.0));
+                }
                 *z = next.store(isa);
             }
             since_state_anchor += 1;
@@ -925,8 +979,11 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
                 }
                 since_state_anchor = 0;
             }
-            for (r, a) in rotation.iter_mut().zip(&advance) {
+            for ((r, a), hm) in rotation.iter_mut().zip(&advance).zip(&harmonics) {
                 *r *= *a;
+                if late != 0.0 {
+                    *r += *r * C64::new(0.0, hm.omega * late);
+                }
             }
             since_anchor += 1;
             steps += 1;
