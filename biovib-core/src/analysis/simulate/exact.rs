@@ -162,17 +162,17 @@ fn phase(omega: f64, t: f64) -> C64 {
     C64::from_polar(1.0, p) * C64::new(1.0, e)
 }
 
-/// The largest difference `late` between a step's length and the cached one, times the
-/// fastest rate of the modes and harmonics, for which the step is taken as the cached length
-/// and corrected to first order, `ζ(t + h) = ζ(t + h_c) + late · ζ̇(t + h_c)` (and the
+/// The largest difference `late` between a step's length and the cached one, relative to the
+/// cached length and to the time scale of the fastest mode or harmonic, for which the step is
+/// taken as the cached length and corrected to first order, `ζ(t + h) = ζ(t + h_c) + late · ζ̇(t + h_c)` (and the
 /// forcing's phase by `iω late`); beyond, the step's exponentials are computed anew. The steps
 /// between output times such as 0.0001·k differ by a few ulps of t. Computed anew for each
 /// such length, the exponentials' roundings differ from step to step, and taken as the cached
 /// length uncorrected, the state lags the forcing by the difference: either way the ISO body,
 /// whose modes' contributions to q̇ cancel, showed it in q̇, 1.3e-11 (and 2.2e-11 computed
 /// anew) of its largest value off a 40-digit solution over 10 s at 10 kHz; corrected, 4.3e-13
-/// (`tests/reference/exact_reference.py`). The correction's second order, `(late · rate)²/2`,
-/// stays below 5e-17. It costs 1.13–1.16 times the time of a run at 1 or 10 kHz (its outputs'
+/// (`tests/reference/exact_reference.py`). The correction's second order, `(late · rate)²/2`
+/// for the modes and harmonics and `(late / h)²` for a polynomial forcing, stays below 1e-16. It costs 1.13–1.16 times the time of a run at 1 or 10 kHz (its outputs'
 /// steps all differ by ulps from the first).
 const LATE: f64 = 1e-8;
 
@@ -840,7 +840,7 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
             // equally spaced outputs differ by the rounding of t only (h is the difference of
             // two output times): such a step is taken as the cached length and corrected to
             // first order for the difference (see LATE).
-            if cached_h.is_none_or(|c| (c - h).abs() * fastest > LATE) {
+            if cached_h.is_none_or(|c| (c - h).abs() > LATE * c.min(1.0 / fastest)) {
                 for (i, &lam) in lambda.iter().enumerate() {
                     let ph = phis(lam * h);
                     decay[i / LANES].set(i % LANES, ph[0]);
