@@ -145,7 +145,8 @@ const PHASE_ANCHOR: usize = 64;
 /// `ζ(t) = e^{λτ} ζ(t₀) + Σ F e^{iωt₀} ∫₀^τ e^{λ(τ−s)} e^{iωs} ds`, `τ = t − t₀`. In between,
 /// the state is stepped, and the rounding of a step, the same rounded `e^{λh}` in every step,
 /// accumulates: over 10 s at 10 kHz the hand–arm model's q was 2.3e-12 of its largest value
-/// off a 40-digit solution, and is 1.2e-13 so (`tests/reference/exact_reference.py`); a
+/// off a 40-digit solution, and is 1.2e-13 so (7.3e-14 with the steps' correction for their
+/// length, see [`LATE`]; `tests/reference/exact_reference.py`); a
 /// lightly damped oscillator over 200 000 steps 1.7e-12 and 2.8e-13 (`tests/simulate.rs`).
 /// Every 1 024 steps left the hand–arm model 1.2e-12 off. The cost, a complex exponential
 /// per mode and one per harmonic every 256 steps: 1.5–2.9 % of a run at 1 or 10 kHz.
@@ -156,7 +157,8 @@ const STATE_ANCHOR: usize = 256;
 /// by up to half an ulp of itself (3e-14 rad at 10 s and 5 Hz), and each such error is a jump
 /// of the forcing's phase at an anchor; where the modes' contributions to q̇ cancel, as the ISO
 /// body's do, the jumps showed: its q̇ over 10 s at 1 kHz was 1.9e-12 of its largest value off a
-/// 40-digit solution, and is 4.5e-13 so (`tests/reference/exact_reference.py`).
+/// 40-digit solution, and is 4.5e-13 so (1.6e-13 with the steps' correction for their length,
+/// see [`LATE`]; `tests/reference/exact_reference.py`).
 fn phase(omega: f64, t: f64) -> C64 {
     let (p, e) = two_product(omega, t);
     C64::from_polar(1.0, p) * C64::new(1.0, e)
@@ -164,16 +166,17 @@ fn phase(omega: f64, t: f64) -> C64 {
 
 /// The largest difference `late` between a step's length and the cached one, relative to the
 /// cached length and to the time scale of the fastest mode or harmonic, for which the step is
-/// taken as the cached length and corrected to first order, `ζ(t + h) = ζ(t + h_c) + late · ζ̇(t + h_c)` (and the
-/// forcing's phase by `iω late`); beyond, the step's exponentials are computed anew. The steps
-/// between output times such as 0.0001·k differ by a few ulps of t. Computed anew for each
-/// such length, the exponentials' roundings differ from step to step, and taken as the cached
-/// length uncorrected, the state lags the forcing by the difference: either way the ISO body,
-/// whose modes' contributions to q̇ cancel, showed it in q̇, 1.3e-11 (and 2.2e-11 computed
-/// anew) of its largest value off a 40-digit solution over 10 s at 10 kHz; corrected, 4.3e-13
-/// (`tests/reference/exact_reference.py`). The correction's second order, `(late · rate)²/2`
-/// for the modes and harmonics and `(late / h)²` for a polynomial forcing, stays below 1e-16. It costs 1.13–1.16 times the time of a run at 1 or 10 kHz (its outputs'
-/// steps all differ by ulps from the first).
+/// taken as the cached length and corrected to first order, `ζ(t + h) = ζ(t + h_c) + late ·
+/// ζ̇(t + h_c)` (and the forcing's phase by `iω late`); beyond, the step's exponentials are
+/// computed anew. The steps between output times such as 0.0001·k differ by a few ulps of t.
+/// Computed anew for each such length, the exponentials' roundings differ from step to step,
+/// and taken as the cached length uncorrected, the state lags the forcing by the difference:
+/// either way the ISO body, whose modes' contributions to q̇ cancel, showed it in q̇, 1.3e-11
+/// (and 2.2e-11 computed anew) of its largest value off a 40-digit solution over 10 s at 10
+/// kHz; corrected, 4.3e-13 (`tests/reference/exact_reference.py`). The correction's second
+/// order, `(late · rate)²/2` for the modes and harmonics and `(late / h)²` for a polynomial
+/// forcing, stays below 1e-16. It costs 1.13–1.16 times the time of a run at 1 or 10 kHz (its
+/// outputs' steps all differ by ulps from the first).
 const LATE: f64 = 1e-8;
 
 /// The coefficients `a₀ … a₅` of the quintic through `u, u̇, ü` at both ends of `[0, h]`.
@@ -580,15 +583,52 @@ impl Motion {
     }
 }
 
-/// What each output's rates need, by whole lanes of modes like the modes' state: the
-/// eigenvalues and the harmonics' forcing.
-struct Rates {
+/// The modes' rate `ζ̇ = λ ζ + F(t)` by whole lanes of modes, like the modes' state: the
+/// eigenvalues and the harmonics' forcing. An output's rates and a step's correction for its
+/// length (see [`LATE`]) both take it.
+struct ModalRate {
     /// The stepped modes' eigenvalues.
     lambda: Vec<ComplexLanes>,
-    /// The constant load's modal forcing.
-    load: Vec<ComplexLanes>,
     /// Harmonic k's forcing, lanes `k · chunks ..`.
     forcing: Vec<ComplexLanes>,
+}
+
+impl ModalRate {
+    fn new(lambda: &[C64], harmonics: &[Harmonic]) -> Self {
+        ModalRate {
+            lambda: ComplexLanes::of(lambda),
+            forcing: harmonics
+                .iter()
+                .flat_map(|hm| ComplexLanes::of(&hm.forcing))
+                .collect(),
+        }
+    }
+
+    /// ζ̇ of lane `c` of `chunks`: `λ ζ + other`, plus each harmonic's forcing at its phase
+    /// `rotation`, in the order one mode at a time would take (`other` holds the load and the
+    /// polynomial terms).
+    #[inline(always)]
+    fn lane<I: Isa>(
+        &self,
+        isa: I,
+        c: usize,
+        z: Wide<I>,
+        other: Wide<I>,
+        rotation: &[C64],
+    ) -> Wide<I> {
+        let chunks = self.lambda.len();
+        let mut sum = self.lambda[c].load(isa).times(isa, z).plus(isa, other);
+        for (k, r) in rotation.iter().enumerate() {
+            sum = sum.plus_scaled(isa, self.forcing[k * chunks + c].load(isa), *r);
+        }
+        sum
+    }
+}
+
+/// What each output's rates need besides the [`ModalRate`]: the constant load, and ζ̇.
+struct Rates {
+    /// The constant load's modal forcing.
+    load: Vec<ComplexLanes>,
     /// ζ̇ of each stepped mode.
     zd: Vec<ComplexLanes>,
 }
@@ -607,6 +647,7 @@ impl Rates {
         sample: &mut DynState,
         t: f64,
         z: &[ComplexLanes],
+        rate: &ModalRate,
         h_modal: &DMatrix<C64>,
         polynomial: &[usize],
         inputs: &[Signal],
@@ -645,14 +686,10 @@ impl Rates {
         }
         // Each lane of modes at once, in the order one mode at a time would take: λζ, plus the
         // load and the polynomial terms, plus the harmonics.
-        let chunks = self.zd.len();
         for (c, (zd, z)) in self.zd.iter_mut().zip(z).enumerate() {
-            let lz = self.lambda[c].load(isa).times(isa, z.load(isa));
-            let mut sum = lz.plus(isa, zd.load(isa));
-            for (k, r) in rotation.iter().enumerate() {
-                sum = sum.plus_scaled(isa, self.forcing[k * chunks + c].load(isa), *r);
-            }
-            *zd = sum.store(isa);
+            *zd = rate
+                .lane(isa, c, z.load(isa), zd.load(isa), rotation)
+                .store(isa);
         }
     }
 }
@@ -755,17 +792,13 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
     let folded: Vec<C64> = modes.iter().map(|m| m.fold(|r| z0[r])).collect();
     let mut z = ComplexLanes::of(&folded);
     let chunks = z.len();
+    let rate = ModalRate::new(&lambda, &harmonics);
     // A form [q; q̇] gets whole samples (see `Motion`), any other its state y = D Re(Σ v ζ).
     let mut outputs = match plain_form {
         None => Outputs::State(Projection::new(modal, modes, scale)),
         Some(n) => Outputs::Samples(
             Rates {
-                lambda: ComplexLanes::of(&lambda),
                 load: ComplexLanes::of(&h0),
-                forcing: harmonics
-                    .iter()
-                    .flat_map(|hm| ComplexLanes::of(&hm.forcing))
-                    .collect(),
                 zd: vec![ComplexLanes::default(); chunks],
             },
             Motion::new(modal, modes, scale, n, nu),
@@ -806,12 +839,8 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
     let start = t;
     let start_rotation: Vec<C64> = harmonics.iter().map(|hm| phase(hm.omega, start)).collect();
     let mut anchor_rotation = vec![zero; nh];
-    // For a step longer than the cached length by `late`: the modes' rates at its end.
-    let lambda_lanes = ComplexLanes::of(&lambda);
-    let forcing_lanes: Vec<ComplexLanes> = harmonics
-        .iter()
-        .flat_map(|hm| ComplexLanes::of(&hm.forcing))
-        .collect();
+    // For a step longer than the cached length by `late`: the phases and the polynomial
+    // forcing at its end (zero without one).
     let mut end_rotation = vec![zero; nh];
     let mut polynomial_end = vec![ComplexLanes::default(); chunks];
     // The fastest rate of the modes and the harmonics, 1/s: it bounds `late`'s second order.
@@ -946,14 +975,9 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
                     next = next.plus_scaled(isa, weights[k * chunks + c].load(isa), *r);
                 }
                 if late != 0.0 {
-                    let mut rate = lambda_lanes[c].load(isa).times(isa, next);
-                    for (k, e) in end_rotation.iter().enumerate() {
-                        rate = rate.plus_scaled(isa, forcing_lanes[k * chunks + c].load(isa), *e);
-                    }
-                    if polynomial_forcing {
-                        rate = rate.plus(isa, polynomial_end[c].load(isa));
-                    }
-                    next = next.plus_scaled(isa, rate, C64::new(late, 0.0));
+                    let other = polynomial_end[c].load(isa);
+                    let zd = rate.lane(isa, c, next, other, &end_rotation);
+                    next = next.plus_scaled(isa, zd, C64::new(late, 0.0));
                 }
                 *z = next.store(isa);
             }
@@ -979,10 +1003,14 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
                 }
                 since_state_anchor = 0;
             }
-            for ((r, a), hm) in rotation.iter_mut().zip(&advance).zip(&harmonics) {
-                *r *= *a;
-                if late != 0.0 {
-                    *r += *r * C64::new(0.0, hm.omega * late);
+            if late == 0.0 {
+                for (r, a) in rotation.iter_mut().zip(&advance) {
+                    *r *= *a;
+                }
+            } else {
+                // The phases at the cached length's end, advanced by `late` to first order.
+                for ((r, e), hm) in rotation.iter_mut().zip(&end_rotation).zip(&harmonics) {
+                    *r = *e + *e * C64::new(0.0, hm.omega * late);
                 }
             }
             since_anchor += 1;
@@ -997,6 +1025,7 @@ fn run<I: Isa>(e: Exact<'_>, isa: I) -> Result<Statistics, SimulationError> {
                     &mut motion.sample,
                     target,
                     &z,
+                    &rate,
                     &h_modal,
                     &polynomial,
                     inputs,
